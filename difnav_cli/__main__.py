@@ -1,0 +1,3 @@
+from difnav_cli.cli.app import main
+
+main()

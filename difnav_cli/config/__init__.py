@@ -1,0 +1,1 @@
+"""Validated configuration: YAML with node marks -> frozen dataclasses, diagnostics with file:line:col."""

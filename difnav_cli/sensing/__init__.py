@@ -1,0 +1,1 @@
+"""Sonar ring geometry, dropout hold and the features the supervisor and controllers read."""
