@@ -1,0 +1,9 @@
+"""difnav run: live Pioneer session over serial (live-robot issue)."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add this module's command(s) to the root app."""

@@ -1,0 +1,9 @@
+"""difnav worlds: check and describe simulation worlds (simulator issue)."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add this module's command(s) to the root app."""
