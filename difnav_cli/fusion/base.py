@@ -40,6 +40,10 @@ class FusionStrategy:
 
     Params: ClassVar[type]
 
+    #: Controller names in proposal order; the control cycle sets it. Strategies with per-name
+    #: settings (weighted_sum's gains) read it; the others ignore it.
+    names: tuple[str, ...] = ()
+
     def __init__(self, params, robot: RobotParams):
         self.params = params
         self.robot = robot
