@@ -30,6 +30,32 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
+def record_to_log(rec: Any) -> dict:
+    """The per-cycle fields of a StepRecord in the run-log format (README "Run log format").
+
+    features (m, m^2); per controller {v, w (m/s, rad/s), R (unscaled), R_v, R_w (as the filter used
+    them), share_v, share_w}; fusion {strategy internals, e.g. v/w: {Y_prior, Y}}; fused and command
+    {v, w}; distance_to_goal (m); goal_reached.
+    """
+    f = rec.features
+    controllers = {}
+    for i, name in enumerate(rec.names):
+        v, w = rec.proposals[i]
+        controllers[name] = {"v": v, "w": w, "R": rec.R[i], "R_v": rec.R_v[i], "R_w": rec.R_w[i],
+                             "share_v": rec.share_v[i], "share_w": rec.share_w[i]}
+    return {
+        "features": {"d_min": f.d_min, "d_l": f.d_l, "d_r": f.d_r, "side_product": f.side_product,
+                     "side_min": f.side_min},
+        "controllers": controllers,
+        "prior_share": {"v": rec.prior_share_v, "w": rec.prior_share_w},
+        "fusion": rec.fusion_extra,
+        "fused": {"v": rec.fused[0], "w": rec.fused[1]},
+        "command": {"v": rec.command[0], "w": rec.command[1]},
+        "distance_to_goal": rec.distance_to_goal,
+        "goal_reached": rec.goal_reached,
+    }
+
+
 class RunLogWriter:
     """Appends records to a JSONL file, flushing each line. Use as a context manager."""
 

@@ -1,9 +1,84 @@
-"""difnav sim: run the built-in grid-world simulation (simulator issue)."""
+"""``difnav sim``: run the built-in grid-world simulation with a live view, a run log and a summary."""
 
 from __future__ import annotations
 
+import time
+from pathlib import Path
+from typing import Optional
+
 import typer
+from rich.console import Console
+
+from difnav_cli import __version__
+from difnav_cli.cli.common import cli_errors, default_rules_path
+from difnav_cli.cli.live import LiveView, summary_table
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's command(s) to the root app."""
+    app.command("sim", no_args_is_help=True)(sim)
+
+
+def sim(
+    world: Path = typer.Option(..., "--world", "-w", help="World file (worlds/*.yaml)."),
+    rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the sonar noise, dropouts and odometry drift."),
+    fast: bool = typer.Option(False, "--fast", help="Run as fast as possible instead of in real time."),
+    no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
+    log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances (needs matplotlib)."),
+    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Time limit in simulated seconds (default: the world's)."),
+    ideal_sonar: bool = typer.Option(False, "--ideal-sonar", help="Sonar without noise, specular loss or dropouts."),
+    fusion: Optional[str] = typer.Option(None, "--fusion", help="Fusion strategy by name (default: the rule base's, dif)."),
+) -> None:
+    """Simulate the robot in WORLD under a rule base and report the paper's indexes (Table 3).
+
+    Exit codes: 0 goal reached, 3 collision, 4 time limit, 130 interrupted (Ctrl-C), 1 invalid files, 2 usage/I-O.
+    """
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.runlog import RunLogWriter
+    from difnav_cli.sim.runner import EXIT_CODES, Simulation
+    from difnav_cli.sim.world import load_world
+
+    console = Console(highlight=False)
+    with cli_errors():
+        rules_path = rules or default_rules_path()
+        rb = load_rulebase(rules_path)
+        w = load_world(world)
+        simulation = Simulation.create(w, rb, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
+                                       fusion=fusion, keep_samples=plot is not None)
+        writer = RunLogWriter(log) if log else None
+    try:
+        if writer:
+            writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
+                          ideal_sonar=ideal_sonar, fusion=simulation.cycle.fusion_name, period=simulation.period,
+                          goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
+                          max_time=simulation.max_time, controllers=list(simulation.cycle.names))
+        wall0 = time.monotonic()
+        with LiveView(console, enabled=not no_live) as view:
+            try:
+                while not simulation.done:
+                    s = simulation.step()
+                    if writer:
+                        writer.step(s.to_log())
+                    view.update(s.record, s.t, (s.pose.x, s.pose.y, s.pose.theta), force=simulation.done)
+                    if not fast:
+                        lag = wall0 + simulation.t - time.monotonic()
+                        if lag > 0:
+                            time.sleep(lag)
+            except KeyboardInterrupt:
+                simulation.interrupt()
+        result = simulation.result()
+        console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
+        if writer:
+            writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
+            console.print(f"run log: {log} ({writer.lines} lines)")
+        if plot is not None:
+            with cli_errors():
+                from difnav_cli.plot import plot_run
+
+                plot_run(plot, w, [(s.t, s.pose, s.record) for s in result.samples], title=f"{w.name}, seed {seed}: {result.outcome}")
+                console.print(f"plot: {plot}")
+    finally:
+        if writer:
+            writer.close()
+    raise typer.Exit(EXIT_CODES[result.outcome])

@@ -1,0 +1,46 @@
+"""What every command shares: turning library errors into printed lines and exit codes, default paths."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from pathlib import Path
+from typing import Iterator
+
+import typer
+from rich.console import Console
+
+from difnav_cli.config.diagnostics import ConfigError
+from difnav_cli.errors import DifnavError
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+#: Exit codes shared by every command.
+EXIT_OK, EXIT_INVALID, EXIT_USAGE = 0, 1, 2
+
+
+@contextlib.contextmanager
+def cli_errors() -> Iterator[None]:
+    """Print ConfigError diagnostics (one per line) or a DifnavError line on stderr and exit non-zero."""
+    try:
+        yield
+    except ConfigError as exc:
+        for d in exc.diagnostics:
+            err_console.print(d.format(), markup=False)
+        raise typer.Exit(EXIT_INVALID if exc.errors else EXIT_OK)
+    except DifnavError as exc:
+        err_console.print(f"difnav: error: {exc}", markup=False)
+        raise typer.Exit(exc.exit_code)
+
+
+def default_rules_path() -> Path:
+    """rules/paper.yaml in the working directory, else the one beside the package (a source checkout)."""
+    here = Path("rules/paper.yaml")
+    if here.exists():
+        return here
+    beside = Path(__file__).resolve().parents[2] / "rules" / "paper.yaml"
+    return beside if beside.exists() else here
+
+
+def stdout_is_terminal() -> bool:
+    return sys.stdout.isatty()

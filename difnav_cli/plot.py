@@ -1,0 +1,88 @@
+"""Pictures of a run (matplotlib, an optional extra): the paper's Fig. 3 plus who was steering.
+
+Left panel: the world's occupancy grid, the path coloured by the controller with the largest share of
+the turn-rate channel at each step, start and goal. Right panel: the four covariances R over time.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from difnav_cli.errors import DifnavError
+
+COLOURS = {"corridor": "tab:blue", "point_to_point": "tab:green", "obstacle_avoidance": "tab:red",
+           "wall_following": "tab:orange"}
+
+
+def _pyplot():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise DifnavError("plotting needs matplotlib: pip install 'difnav[plot]'") from None
+    return plt
+
+
+def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np.ndarray, names: Sequence[str],
+                R: np.ndarray, title: str = "") -> None:
+    """Save the two-panel figure. t (s, n), xy (m, n x 2), lead (index into names, n), R (n x k, unscaled)."""
+    plt = _pyplot()
+    fig, (ax, axr) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
+    if world is not None:
+        g = world.grid
+        extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
+                  g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
+        ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+        ax.plot(*world.start_xy if hasattr(world, "start_xy") else (world.start.x, world.start.y), "ks", label="start")
+        ax.plot(world.goal[0], world.goal[1], "k*", markersize=14, label="goal")
+    for k, name in enumerate(names):
+        mask = lead == k
+        if mask.any():
+            ax.scatter(xy[mask, 0], xy[mask, 1], s=4, color=COLOURS.get(name, f"C{k}"), label=name)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="best", fontsize=8, markerscale=3)
+    ax.set_title(title or "path (colour: controller with the largest share of w)")
+    for k, name in enumerate(names):
+        axr.semilogy(t, R[:, k], color=COLOURS.get(name, f"C{k}"), label=name)
+    axr.set_xlabel("t (s)")
+    axr.set_ylabel("R (unscaled)")
+    axr.legend(fontsize=8)
+    axr.set_title("covariances from the fuzzy supervisor")
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+
+
+def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "") -> None:
+    """Plot from in-memory (t, pose, StepRecord) triples of a simulated run."""
+    if not steps:
+        raise DifnavError("nothing to plot: the run has no steps")
+    names = steps[0][2].names
+    t = np.array([s[0] for s in steps])
+    xy = np.array([(s[1].x, s[1].y) for s in steps])
+    lead = np.array([int(np.argmax(s[2].share_w)) for s in steps])
+    R = np.array([s[2].R for s in steps])
+    plot_series(path, world, t, xy, lead, names, R, title)
+
+
+def plot_log(path: str | Path, log, world=None) -> None:
+    """Plot from a parsed run log (``difnav_cli.runlog.RunLog``)."""
+    if not log.steps:
+        raise DifnavError("nothing to plot: the log has no steps")
+    names = list(log.steps[0]["controllers"].keys())
+    t = np.array([s["t"] for s in log.steps])
+    xy = np.array([s["pose"][:2] for s in log.steps])
+    lead = np.array([int(np.argmax([s["controllers"][n]["share_w"] for n in names])) for s in log.steps])
+    R = np.array([[s["controllers"][n]["R"] for n in names] for s in log.steps])
+    plot_series(path, world, t, xy, lead, names, R, "")

@@ -1,0 +1,133 @@
+"""One simulated episode: world + rule base -> control cycles until goal, collision or time limit.
+
+The loop per control period T (SPEC §1): the sonar model reads the ring at the true pose, the
+control cycle turns ranges + odometry pose + goal into a command, the robot body integrates it with
+its acceleration limits, and the grid's clearance decides collision. ``Simulation`` exposes one
+``step()`` so the CLI can pace, draw and stop it; ``run_episode`` runs it to the end (compare,
+benchmarks, tests).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable
+
+import numpy as np
+
+from difnav_cli.cycle import ControlCycle
+from difnav_cli.geometry import Pose
+from difnav_cli.runlog import record_to_log
+from difnav_cli.sim.indexes import IndexAccumulator, Indexes
+from difnav_cli.sim.kinematics import RobotBody
+from difnav_cli.sim.sonar_model import SonarModel
+
+#: Outcomes of an episode and the CLI exit code of each.
+EXIT_CODES = {"goal": 0, "collision": 3, "timeout": 4, "interrupted": 130}
+
+
+@dataclass
+class Sample:
+    """One control cycle of a simulated run: time (s), true pose, sonar (m), clearance (m), record."""
+
+    t: float
+    pose: Pose
+    ranges: tuple[float, ...]
+    clearance: float
+    record: Any  # StepRecord
+
+    def to_log(self) -> dict:
+        return {"t": round(self.t, 4), "pose": [self.pose.x, self.pose.y, self.pose.theta],
+                "sonar": list(self.ranges), "clearance": self.clearance, **record_to_log(self.record)}
+
+
+@dataclass
+class EpisodeResult:
+    outcome: str  # goal | collision | timeout | interrupted
+    indexes: Indexes
+    samples: list[Sample] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "goal"
+
+
+class Simulation:
+    """A steppable episode. Build with ``Simulation.create(world, rulebase, seed=...)``."""
+
+    def __init__(self, world, cycle: ControlCycle, sonar: SonarModel, body: RobotBody, robot_radius: float,
+                 period: float, max_time: float, keep_samples: bool = True):
+        self.world = world
+        self.cycle = cycle
+        self.sonar = sonar
+        self.body = body
+        self.radius = robot_radius
+        self.period = period
+        self.max_time = max_time
+        self.keep = keep_samples
+        self.t = 0.0
+        self.outcome: str | None = None
+        self.acc = IndexAccumulator()
+        self.samples: list[Sample] = []
+        self.min_clearance = float("inf")
+
+    @classmethod
+    def create(cls, world, rulebase, *, seed: int = 0, ideal_sonar: bool = False, max_time: float | None = None,
+               fusion: str | None = None, keep_samples: bool = True) -> "Simulation":
+        """Episode of ``world`` under ``rulebase``; ``fusion`` overrides the rule base's strategy by name."""
+        if fusion is not None and fusion != rulebase.fusion.type:
+            from difnav_cli.config.rulebase import default_fusion_spec
+            rulebase = replace(rulebase, fusion=default_fusion_spec(fusion))
+        rng = np.random.default_rng(seed)
+        cycle = ControlCycle.from_rulebase(rulebase)
+        sonar = SonarModel(world.grid, world.sonar, rng, sonar=rulebase.sonar, ideal=ideal_sonar)
+        body = RobotBody(world.start, rulebase.robot)
+        limit = max_time if max_time is not None else world.time_limit
+        return cls(world, cycle, sonar, body, rulebase.robot.radius, rulebase.robot.period, limit, keep_samples)
+
+    @property
+    def done(self) -> bool:
+        return self.outcome is not None
+
+    def step(self) -> Sample:
+        """Run one control period; sets ``outcome`` when the episode ends."""
+        pose = self.body.pose
+        ranges = tuple(self.sonar.read(pose))
+        rec = self.cycle.step(ranges, pose, self.world.goal)
+        clearance = self.world.grid.clearance(pose.x, pose.y) - self.radius
+        self.min_clearance = min(self.min_clearance, clearance)
+        sample = Sample(self.t, pose, ranges, clearance, rec)
+        self.acc.add(self.t, pose.x, pose.y, pose.theta, ranges, clearance)
+        if self.keep:
+            self.samples.append(sample)
+        if rec.goal_reached:
+            self.outcome = "goal"
+            return sample
+        if clearance < 0.0:
+            self.outcome = "collision"
+            return sample
+        if self.t >= self.max_time - 1e-9:
+            self.outcome = "timeout"
+            return sample
+        self.body.step(rec.command[0], rec.command[1], self.period)
+        self.t += self.period
+        return sample
+
+    def interrupt(self) -> None:
+        if self.outcome is None:
+            self.outcome = "interrupted"
+
+    def result(self) -> EpisodeResult:
+        return EpisodeResult(self.outcome or "interrupted", self.acc.result(), self.samples)
+
+
+def run_episode(world, rulebase, *, seed: int = 0, ideal_sonar: bool = False, max_time: float | None = None,
+                fusion: str | None = None, keep_samples: bool = False,
+                on_sample: Callable[[Sample], None] | None = None) -> EpisodeResult:
+    """Run an episode to its end and return its outcome and indexes."""
+    sim = Simulation.create(world, rulebase, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
+                            fusion=fusion, keep_samples=keep_samples)
+    while not sim.done:
+        s = sim.step()
+        if on_sample is not None:
+            on_sample(s)
+    return sim.result()
