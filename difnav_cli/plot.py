@@ -38,7 +38,7 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
         extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
                   g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
         ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
-        ax.plot(*world.start_xy if hasattr(world, "start_xy") else (world.start.x, world.start.y), "ks", label="start")
+        ax.plot(world.start.x, world.start.y, "ks", label="start")
         ax.plot(world.goal[0], world.goal[1], "k*", markersize=14, label="goal")
     for k, name in enumerate(names):
         mask = lead == k
@@ -86,3 +86,28 @@ def plot_log(path: str | Path, log, world=None) -> None:
     lead = np.array([int(np.argmax([s["controllers"][n]["share_w"] for n in names])) for s in log.steps])
     R = np.array([[s["controllers"][n]["R"] for n in names] for s in log.steps])
     plot_series(path, world, t, xy, lead, names, R, "")
+
+
+def plot_paths(path: str | Path, world, paths: dict, title: str = "") -> None:
+    """One world's paths, one colour per fusion strategy. ``paths``: name -> sequence of (x, y) in m."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 6))
+    g = world.grid
+    extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
+              g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
+    ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+    for k, (name, xy) in enumerate(sorted(paths.items())):
+        arr = np.asarray(xy, dtype=float).reshape(-1, 2)
+        ax.plot(arr[:, 0], arr[:, 1], color=f"C{k}", label=name, linewidth=1.5)
+    ax.plot(world.start.x, world.start.y, "ks")
+    ax.plot(world.goal[0], world.goal[1], "k*", markersize=14)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)

@@ -1,9 +1,87 @@
-"""difnav compare: fusion strategies side by side (comparison issue)."""
+"""``difnav compare``: fusion strategies side by side over worlds and seeds, in worker processes."""
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+from typing import List, Optional
+
 import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from difnav_cli.cli.common import cli_errors, default_rules_path
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's command(s) to the root app."""
+    app.command("compare", no_args_is_help=True)(compare)
+
+
+def _fmt(mean: float, std: float, digits: int) -> str:
+    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+        return "-"
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def compare(
+    worlds: List[Path] = typer.Option(..., "--worlds", "-w", help="World files (repeat the option or list several)."),
+    fusion: str = typer.Option("dif,blend", "--fusion", help="Comma-separated strategies, e.g. dif,weighted_sum,damn,blend,mobc,priority."),
+    seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
+    rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of the first world's seed-0 paths, one colour per strategy."),
+) -> None:
+    """Run every world x strategy x seed and print success rates and the paper's indexes (mean ± std over successes)."""
+    from difnav_cli.compare import aggregate, default_workers, make_jobs, run_jobs, write_results
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.errors import DifnavError
+    from difnav_cli.fusion import FUSIONS
+    from difnav_cli.registry import UnknownName
+    from difnav_cli.sim.world import load_world
+
+    console = Console(highlight=False)
+    names = [f.strip() for f in fusion.split(",") if f.strip()]
+    with cli_errors():
+        for n in names:
+            if n not in FUSIONS:
+                raise DifnavError(str(UnknownName("fusion strategy", n, sorted(FUSIONS.names()))), exit_code=2)
+        rules_path = rules or default_rules_path()
+        load_rulebase(rules_path)  # fail fast, in this process, with diagnostics
+        for w in worlds:
+            load_world(w)
+    plot_world = str(worlds[0]) if plot else None
+    job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world)
+    workers = jobs or default_workers()
+    columns = (TextColumn("[bold]compare"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
+               TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())
+    with Progress(*columns, console=console, transient=False, disable=not console.is_terminal) as progress:
+        task = progress.add_task("runs", total=len(job_list))
+        results, interrupted = run_jobs(job_list, workers, on_done=lambda r: progress.advance(task))
+    rows = aggregate(results)
+    table = Table(title=f"{len(results)} of {len(job_list)} runs" + (" (interrupted)" if interrupted else ""),
+                  header_style="bold")
+    for col in ("world", "fusion", "success", "coll.", "t/o", "safety mm", "clear. mm", "avg vel mm/s",
+                "smooth deg", "dist m", "time s"):
+        table.add_column(col, justify="left" if col in ("world", "fusion") else "right")
+    for r in rows:
+        table.add_row(Path(r["world"]).stem, r["fusion"], f"{r['success']}/{r['runs']}", str(r["collisions"]),
+                      str(r["timeouts"]), _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0),
+                      _fmt(r["clearance_mm_mean"], r["clearance_mm_std"], 0),
+                      _fmt(r["average_velocity_mm_s_mean"], r["average_velocity_mm_s_std"], 0),
+                      _fmt(r["smoothness_deg_mean"], r["smoothness_deg_std"], 2),
+                      _fmt(r["distance_m_mean"], r["distance_m_std"], 2), _fmt(r["time_s_mean"], r["time_s_std"], 1))
+    console.print(table)
+    with cli_errors():
+        if out is not None:
+            write_results(out, results, rows)
+            console.print(f"results: {out}")
+        if plot is not None:
+            from difnav_cli.plot import plot_paths
+
+            paths = {r.fusion: r.path for r in results if r.path}
+            plot_paths(plot, load_world(plot_world), paths, title=f"{Path(plot_world).stem}: seed 0 per strategy")
+            console.print(f"plot: {plot}")
+    raise typer.Exit(130 if interrupted else 0)
+

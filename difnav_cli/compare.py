@@ -1,0 +1,155 @@
+"""Run every world x fusion strategy x seed in worker processes and aggregate the paper's indexes.
+
+Library half of ``difnav compare``: pure data in and out, so tests call it directly. Each job is one
+episode with ``keep_samples`` off; a worker caches the parsed worlds and rule base it has seen.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+INDEX_KEYS = ("safety_mm", "clearance_mm", "average_velocity_mm_s", "smoothness_deg", "distance_m", "time_s")
+
+
+@dataclass(frozen=True)
+class Job:
+    world: str  # path
+    fusion: str
+    seed: int
+    rules: str  # path
+    keep_path: bool = False
+
+
+@dataclass(frozen=True)
+class RunResult:
+    world: str
+    fusion: str
+    seed: int
+    outcome: str
+    indexes: dict
+    path: tuple = ()  # decimated (x, y) samples when asked for (plots)
+
+
+@lru_cache(maxsize=16)
+def _world(path: str):
+    from difnav_cli.sim.world import load_world
+
+    return load_world(path)
+
+
+@lru_cache(maxsize=4)
+def _rules(path: str):
+    from difnav_cli.config.rulebase import load_rulebase
+
+    return load_rulebase(path)
+
+
+def run_job(job: Job) -> RunResult:
+    """One episode (runs in a worker process)."""
+    from difnav_cli.sim.runner import run_episode
+
+    res = run_episode(_world(job.world), _rules(job.rules), seed=job.seed, fusion=job.fusion,
+                      keep_samples=job.keep_path)
+    path = tuple((round(s.pose.x, 3), round(s.pose.y, 3)) for s in res.samples[::5]) if job.keep_path else ()
+    return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path)
+
+
+def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None) -> list[Job]:
+    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0))
+            for w in worlds for f in fusions for s in range(seeds)]
+
+
+def run_jobs(jobs: Sequence[Job], workers: int,
+             on_done: Callable[[RunResult], None] | None = None) -> tuple[list[RunResult], bool]:
+    """Run ``jobs`` on ``workers`` processes (1 = in this process).
+
+    Returns (results finished, interrupted). Ctrl-C stops early and keeps what finished.
+    """
+    results: list[RunResult] = []
+
+    def done(r: RunResult) -> None:
+        results.append(r)
+        if on_done:
+            on_done(r)
+
+    if workers <= 1:
+        try:
+            for job in jobs:
+                done(run_job(job))
+        except KeyboardInterrupt:
+            return results, True
+        return results, False
+    pool = ProcessPoolExecutor(max_workers=workers)
+    interrupted = False
+    try:
+        it = iter(jobs)
+        # A bounded queue, so Ctrl-C does not leave hundreds of queued episodes to drain.
+        pending = {pool.submit(run_job, j) for _, j in zip(range(workers * 3), it)}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                done(fut.result())
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(pool.submit(run_job, nxt))
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        pool.shutdown(wait=not interrupted, cancel_futures=True)
+    return results, interrupted
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    if not values:
+        return (math.nan, math.nan)
+    m = sum(values) / len(values)
+    var = sum((v - m) ** 2 for v in values) / (len(values) - 1) if len(values) > 1 else 0.0
+    return (m, math.sqrt(var))
+
+
+def aggregate(results: Iterable[RunResult]) -> list[dict]:
+    """Per (world, fusion): runs, successes, collisions, timeouts, and mean/std of each index over successes."""
+    groups: dict[tuple[str, str], list[RunResult]] = {}
+    for r in results:
+        groups.setdefault((r.world, r.fusion), []).append(r)
+    rows = []
+    for (world, fusion), rs in groups.items():
+        ok = [r for r in rs if r.outcome == "goal"]
+        row = {"world": world, "fusion": fusion, "runs": len(rs), "success": len(ok),
+               "collisions": sum(r.outcome == "collision" for r in rs),
+               "timeouts": sum(r.outcome == "timeout" for r in rs)}
+        for k in INDEX_KEYS:
+            vals = [r.indexes[k] for r in ok if r.indexes.get(k) is not None]
+            row[k + "_mean"], row[k + "_std"] = _mean_std(vals)
+        rows.append(row)
+    return rows
+
+
+def write_results(path: Path, results: list[RunResult], rows: list[dict]) -> None:
+    """CSV (one row per run) or JSON (runs and the aggregate), by the file's suffix."""
+    from difnav_cli.errors import DifnavError
+
+    try:
+        if path.suffix.lower() == ".json":
+            data = {"runs": [{k: v for k, v in asdict(r).items() if k != "path"} for r in results], "summary": rows}
+            path.write_text(json.dumps(data, indent=1, default=str))
+        else:
+            with open(path, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["world", "fusion", "seed", "outcome", *INDEX_KEYS])
+                for r in results:
+                    w.writerow([r.world, r.fusion, r.seed, r.outcome, *[r.indexes.get(k) for k in INDEX_KEYS]])
+    except OSError as exc:
+        raise DifnavError(f"{path}: cannot write results: {exc.strerror or exc}") from None
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
