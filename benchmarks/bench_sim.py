@@ -1,0 +1,53 @@
+"""Whole-loop simulation speed: sonar model + control cycle + kinematics on worlds/office.yaml.
+
+Prints steps per second (target >= 10,000), the simulated/real time ratio, and peak memory (MB).
+Usage: python benchmarks/bench_sim.py [--seeds N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from difnav_cli.config.rulebase import load_rulebase  # noqa: E402
+from difnav_cli.sim.runner import Simulation  # noqa: E402
+from difnav_cli.sim.world import load_world  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--world", default=str(ROOT / "worlds" / "office.yaml"))
+    args = ap.parse_args()
+    world = load_world(args.world)
+    rb = load_rulebase(ROOT / "rules" / "paper.yaml")
+    t_build = time.perf_counter()
+    Simulation.create(world, rb, seed=0, keep_samples=False)  # builds/caches per-world tables
+    t_build = time.perf_counter() - t_build
+    steps, wall, simulated = 0, 0.0, 0.0
+    for seed in range(args.seeds):
+        sim = Simulation.create(world, rb, seed=seed, keep_samples=False)
+        t0 = time.perf_counter()
+        while not sim.done:
+            sim.step()
+            steps += 1
+        wall += time.perf_counter() - t0
+        simulated += sim.t
+    rate = steps / wall
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"bench_sim: world {Path(args.world).name}, {args.seeds} episodes, {steps} steps")
+    print(f"  steps/s            {rate:10.0f}   (target >= 10000)")
+    print(f"  per step           {1e6 / rate:10.1f} us")
+    print(f"  simulated/real     {simulated / wall:10.0f} x")
+    print(f"  first-episode setup {t_build * 1e3:9.1f} ms")
+    print(f"  peak memory        {peak:10.1f} MB  (target <= 200)")
+
+
+if __name__ == "__main__":
+    main()
