@@ -1,0 +1,502 @@
+"""A Pioneer 2-DX that speaks P2OS over TCP or a pseudo-terminal, backed by a simulated body.
+
+Three layers, each usable on its own:
+
+- a ``Body`` (protocol): the robot's true pose and kinematics plus its sonar ring. ``FreeBody`` is a
+  built-in unicycle in free space (every sonar reads 5 m); ``SimBody`` wraps the simulator pieces
+  (``sim/kinematics.py``, ``sim/sonar_model.py``, ``sim/world.py``).
+- ``EmulatorCore``: the robot's protocol state machine, transport-free: ``receive(bytes, now)`` returns
+  the reply bytes, ``tick(now)`` returns a SIP when one is due. It answers the SYNC0-2 handshake, ignores
+  packets with bad checksums, keeps the motors disabled until ENABLE 1, sends a SIP every 100 ms after
+  OPEN, honours PULSE, VEL, RVEL, VEL2, STOP, ESTOP, SETO, SONAR, CONFIG and CLOSE, stops the drives
+  when its 2 s watchdog expires, and logs every command it receives.
+- ``EmulatorServer``: runs a core in real time on a background thread over loopback TCP or a pty, with
+  fault injection for tests (go silent, inject raw bytes, drop the link).
+"""
+
+from __future__ import annotations
+
+import errno
+import math
+import os
+import select
+import socket
+import threading
+import time
+import tty
+from dataclasses import dataclass
+from typing import Callable, Protocol, Sequence, TextIO
+
+from difnav_cli.geometry import Pose, wrap_angle
+from difnav_cli.robot import p2os
+
+N_SONARS = 16
+
+
+class Body(Protocol):
+    """What the emulator needs from a simulated robot (SI units: m, rad, s).
+
+    ``step`` advances the body by ``dt`` under the commanded (v, w) and returns its new pose; ``pose``
+    is the current pose in the world frame; ``read_sonar`` returns the 16 ranges in m (5 m = no echo);
+    ``stalled`` is True while the body is pushing against an obstacle. Optional attributes ``v`` and
+    ``w`` (actual velocities) feed the SIP's wheel speeds; without them the commanded ones are used.
+    """
+
+    pose: Pose
+    stalled: bool
+
+    def step(self, v: float, w: float, dt: float) -> Pose: ...
+
+    def read_sonar(self) -> Sequence[float]: ...
+
+
+class FreeBody:
+    """A unicycle in free space that follows its command exactly; every sonar reads ``ranges`` m."""
+
+    def __init__(self, pose: Pose = Pose(0.0, 0.0, 0.0), ranges: float | Sequence[float] = 5.0):
+        self.pose = pose
+        self.stalled = False
+        self.v = 0.0
+        self.w = 0.0
+        self._ranges = [float(ranges)] * N_SONARS if isinstance(ranges, (int, float)) else list(ranges)
+
+    def step(self, v: float, w: float, dt: float) -> Pose:
+        """Exact arc integration of x' = v cos th, y' = v sin th, th' = w over dt (m/s, rad/s, s)."""
+        x, y, th = self.pose.x, self.pose.y, self.pose.theta
+        if abs(w) < 1e-9:
+            x += v * dt * math.cos(th)
+            y += v * dt * math.sin(th)
+        else:
+            x += v / w * (math.sin(th + w * dt) - math.sin(th))
+            y -= v / w * (math.cos(th + w * dt) - math.cos(th))
+        self.pose = Pose(x, y, wrap_angle(th + w * dt))
+        self.v, self.w = v, w
+        return self.pose
+
+    def read_sonar(self) -> list[float]:
+        return list(self._ranges)
+
+
+@dataclass(frozen=True)
+class CommandRecord:
+    """One command the emulator received: time (s, its clock), number, name, argument."""
+
+    t: float
+    cmd: int
+    name: str
+    arg: int | bytes | None
+
+
+DEFAULT_ID = p2os.RobotId("difnav-emulator", "Pioneer", "p2dx")
+
+
+class EmulatorCore:
+    """The robot's P2OS state machine (no I/O). Times are seconds on the caller's clock."""
+
+    def __init__(
+        self,
+        body: Body,
+        *,
+        ident: p2os.RobotId = DEFAULT_ID,
+        factors: p2os.ConversionFactors | None = None,
+        sonar_per_sip: int = N_SONARS,
+        period: float = 0.1,
+        watchdog: float = 2.0,
+        log_file: TextIO | None = None,
+    ):
+        if not 0 <= sonar_per_sip <= N_SONARS:
+            raise ValueError(f"expected sonar_per_sip in 0..{N_SONARS}, but got {sonar_per_sip}")
+        self.body = body
+        self.ident = ident
+        self.factors = factors or p2os.factors_for(ident.subclass)
+        self.sonar_per_sip = sonar_per_sip
+        self.period = period
+        self.watchdog = watchdog
+        self.log_file = log_file
+        self.decoder = p2os.Decoder()
+        self.commands: list[CommandRecord] = []
+        self.events: list[tuple[float, str]] = []
+        self.silent = False          # fault injection: keep reading, send no SIPs
+        self.sips_sent = 0
+        self._reset_link()
+        self._origin = body.pose
+        self._sonar_cursor = 0
+
+    # -- state ------------------------------------------------------------------------------------
+    def _reset_link(self) -> None:
+        self.sync_state = 0          # 0, 1, 2: next expected SYNC; 3: synced, waiting for OPEN
+        self.is_open = False
+        self.motors_enabled = False
+        self.sonar_on = True
+        self.v_cmd = 0.0             # m/s
+        self.w_cmd = 0.0             # rad/s
+        self.close_requested = False  # the TCP server closes the connection on CLOSE
+        self._next_sip = 0.0
+        self._last_rx = 0.0
+        self._watchdog_tripped = False
+
+    def disconnect(self, now: float) -> None:
+        """The transport lost its client: stop the drives and wait for a new handshake."""
+        self._event(now, "client disconnected")
+        self._reset_link()
+
+    def _event(self, now: float, text: str) -> None:
+        self.events.append((now, text))
+        if self.log_file is not None:
+            self.log_file.write(f"{now:.3f} # {text}\n")
+            self.log_file.flush()
+
+    def _log(self, now: float, cmd: int, arg) -> None:
+        name = p2os.COMMAND_NAMES.get(cmd, f"CMD{cmd}")
+        if not self.is_open and cmd in (0, 1, 2) and self.sync_state < 3:
+            name = f"SYNC{cmd}"
+        self.commands.append(CommandRecord(now, cmd, name, arg))
+        if self.log_file is not None:
+            self.log_file.write(f"{now:.3f} {name}" + ("" if arg is None else f" {arg!r}") + "\n")
+            self.log_file.flush()
+
+    # -- input ------------------------------------------------------------------------------------
+    def receive(self, data: bytes, now: float) -> bytes:
+        """Process bytes from the client; return the bytes to send back (possibly empty)."""
+        out = bytearray()
+        bad_before = self.decoder.stats.bad_checksums
+        for pkt in self.decoder.feed(data):
+            try:
+                cmd, arg = p2os.parse_command(pkt)
+            except p2os.ProtocolError as e:
+                self._event(now, f"ignored malformed command: {e}")
+                continue
+            self._log(now, cmd, arg)
+            self._last_rx = now
+            out += self._handle(cmd, arg, now)
+        if self.decoder.stats.bad_checksums != bad_before:
+            self._event(now, f"ignored {self.decoder.stats.bad_checksums - bad_before} packet(s) with bad checksums")
+        return bytes(out)
+
+    def _handle(self, cmd: int, arg, now: float) -> bytes:
+        if not self.is_open:
+            return self._handle_sync(cmd, arg, now)
+        if cmd == p2os.CLOSE:
+            self._event(now, "closed by client")
+            self._reset_link()
+            self.close_requested = True
+            return b""
+        if cmd == p2os.ENABLE:
+            self.motors_enabled = bool(arg)
+            if not self.motors_enabled:
+                self.v_cmd = self.w_cmd = 0.0
+        elif cmd in (p2os.STOP, p2os.ESTOP):
+            self.v_cmd = self.w_cmd = 0.0
+        elif cmd == p2os.VEL and isinstance(arg, int):
+            if self.motors_enabled:
+                self.v_cmd = arg * 1e-3
+        elif cmd == p2os.RVEL and isinstance(arg, int):
+            if self.motors_enabled:
+                self.w_cmd = math.radians(arg)
+        elif cmd == p2os.VEL2 and isinstance(arg, int):
+            if self.motors_enabled:
+                raw = arg & 0xFFFF
+                left = (raw >> 8) - 256 * ((raw >> 8) > 127)
+                right = (raw & 0xFF) - 256 * ((raw & 0xFF) > 127)
+                vl, vr = 20.0 * left, 20.0 * right  # mm/s
+                self.v_cmd = (vl + vr) / 2.0 * 1e-3
+                self.w_cmd = (vr - vl) / 2.0 * self.factors.diff_conv
+        elif cmd == p2os.SETO:
+            self._origin = self.body.pose
+        elif cmd == p2os.SONAR and isinstance(arg, int):
+            self.sonar_on = bool(arg)
+        elif cmd == p2os.CONFIG:
+            return p2os.encode_config(self.config())
+        # PULSE, OPEN while open, SAY, ...: nothing beyond feeding the watchdog.
+        if self._watchdog_tripped:
+            self._watchdog_tripped = False
+            self._event(now, "watchdog cleared")
+        return b""
+
+    def _handle_sync(self, cmd: int, arg, now: float) -> bytes:
+        if cmd == p2os.SYNC0:
+            self.sync_state = 1
+            return p2os.sync0()
+        if cmd == p2os.SYNC1 and self.sync_state == 1:
+            self.sync_state = 2
+            return p2os.sync1()
+        if cmd == p2os.SYNC2 and self.sync_state == 2:
+            self.sync_state = 3
+            return p2os.encode_sync2_reply(self.ident)
+        if cmd == p2os.OPEN and self.sync_state == 3:
+            self.is_open = True
+            self.motors_enabled = False
+            self.v_cmd = self.w_cmd = 0.0
+            self._next_sip = now + self.period
+            self._event(now, "opened")
+            return b""
+        # Out of sequence: start the handshake over.
+        self.sync_state = 0
+        return b""
+
+    # -- output -----------------------------------------------------------------------------------
+    def next_deadline(self) -> float | None:
+        """When ``tick`` next has work to do (s), or None while closed."""
+        return self._next_sip if self.is_open else None
+
+    def tick(self, now: float) -> bytes:
+        """Advance the body and return a SIP if one is due (else b'')."""
+        if not self.is_open or now < self._next_sip:
+            return b""
+        if self.watchdog > 0 and now - self._last_rx > self.watchdog and not self._watchdog_tripped:
+            self._watchdog_tripped = True
+            self.v_cmd = self.w_cmd = 0.0
+            self._event(now, "watchdog expired: drives stopped")
+        v, w = (self.v_cmd, self.w_cmd) if self.motors_enabled else (0.0, 0.0)
+        self.body.step(v, w, self.period)
+        # Fixed-rate schedule; if we fell far behind (a paused process), resynchronise.
+        self._next_sip += self.period
+        if now - self._next_sip > self.period:
+            self._next_sip = now + self.period
+        if self.silent:
+            return b""
+        self.sips_sent += 1
+        return p2os.encode_sip(self.make_sip(v, w))
+
+    def odometry(self) -> Pose:
+        """Body pose relative to the last SETO origin (m, rad)."""
+        o, p = self._origin, self.body.pose
+        dx, dy = p.x - o.x, p.y - o.y
+        c, s = math.cos(o.theta), math.sin(o.theta)
+        return Pose(c * dx + s * dy, -s * dx + c * dy, wrap_angle(p.theta - o.theta))
+
+    def make_sip(self, v_cmd: float = 0.0, w_cmd: float = 0.0) -> p2os.Sip:
+        f = self.factors
+        odo = self.odometry()
+        v = getattr(self.body, "v", v_cmd) * 1000.0      # mm/s
+        w = getattr(self.body, "w", w_cmd)               # rad/s
+        half_diff = w / f.diff_conv                      # (V_R - V_L) / 2, mm/s
+        th = int(round(odo.theta / f.angle_conv))
+        th = (th + 2048) % 4096 - 2048
+        sonars: tuple[tuple[int, int], ...] = ()
+        if self.sonar_on and self.sonar_per_sip:
+            ranges = self.body.read_sonar()
+            idx = [(self._sonar_cursor + k) % N_SONARS for k in range(self.sonar_per_sip)]
+            self._sonar_cursor = (self._sonar_cursor + self.sonar_per_sip) % N_SONARS
+            sonars = tuple((i, min(0xFFFF, int(round(ranges[i] * 1000.0 / f.range_conv)))) for i in idx)
+        moving = abs(v) > 0.5 or abs(w) > 1e-3
+        return p2os.Sip(
+            type=p2os.SIP_MOVING if moving else p2os.SIP_STOPPED,
+            xpos=int(round(odo.x * 1000.0 / f.dist_conv)) & 0x7FFF,
+            ypos=int(round(odo.y * 1000.0 / f.dist_conv)) & 0x7FFF,
+            thpos=th,
+            lvel=int(round((v - half_diff) / f.vel_conv)),
+            rvel=int(round((v + half_diff) / f.vel_conv)),
+            battery=125,
+            stall_bump=0x0101 if self.body.stalled else 0,
+            control=th,
+            flags=(1 if self.motors_enabled else 0) | (0x02 if self.sonar_on else 0),
+            compass=0,
+            sonars=sonars,
+        )
+
+    def config(self) -> p2os.RobotConfig:
+        return p2os.RobotConfig(
+            robot_class=self.ident.robot_class, subclass=self.ident.subclass, serial="EMU-0001",
+            name=self.ident.name, rotvel_top=300, transvel_top=1200, rotaccel_top=300,
+            transaccel_top=1000, pwm_max=1000, sip_cycle=int(round(self.period * 1000)), host_baud=0,
+            aux_baud=0, gripper=0, front_sonar=1, rear_sonar=1, low_battery=110, rev_count=16384,
+            watchdog=int(round(self.watchdog * 1000)),
+            extra={"normal_mpacs": 0, "stall_val": 255, "stall_count": 10, "joy_vel": 300,
+                   "joy_rotvel": 50, "rotvel_max": 100, "transvel_max": 400, "rot_accel": 100,
+                   "rot_decel": 100, "rot_kp": 40, "rot_kv": 20, "rot_ki": 0, "trans_accel": 300,
+                   "trans_decel": 300})
+
+    def last_motion(self) -> CommandRecord | None:
+        """The last VEL, RVEL, VEL2, STOP or ESTOP received (for tests and shutdown checks)."""
+        for rec in reversed(self.commands):
+            if rec.cmd in (p2os.VEL, p2os.RVEL, p2os.VEL2, p2os.STOP, p2os.ESTOP):
+                return rec
+        return None
+
+
+# ---------------------------------------------------------------------------------------------------
+# Transports
+
+
+class EmulatorServer:
+    """Runs an ``EmulatorCore`` in real time over loopback TCP (``tcp``) or a pty (``pty``).
+
+    ``url`` is what a client passes as its port: ``socket://127.0.0.1:PORT`` or the pty slave's path.
+    TCP serves one client at a time; a disconnect stops the drives and the next client handshakes
+    afresh. Over a pty the robot stays open when a client vanishes without CLOSE, like the real one.
+    """
+
+    def __init__(self, core: EmulatorCore, *, transport: str = "tcp", host: str = "127.0.0.1",
+                 port: int = 8101, clock: Callable[[], float] = time.monotonic):
+        if transport not in ("tcp", "pty"):
+            raise ValueError(f"expected transport 'tcp' or 'pty', but got {transport!r}")
+        self.core = core
+        self.transport = transport
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._inject: list[bytes] = []
+        self._drop = False
+        self._stop = False
+        self._thread: threading.Thread | None = None
+        self._wake_r, self._wake_w = os.pipe()
+        self._listen: socket.socket | None = None
+        self._conn: socket.socket | None = None
+        self._master: int | None = None
+        self._slave: int | None = None
+        if transport == "tcp":
+            s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind((host, port))
+            s.listen(1)
+            self._listen = s
+            h, p = s.getsockname()[:2]
+            self.url = f"socket://{h}:{p}"
+        else:
+            self._open_pty()
+
+    def _open_pty(self) -> None:
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo or line discipline before a client configures the port
+        os.set_blocking(master, False)
+        self._master, self._slave = master, slave
+        self.url = os.ttyname(slave)
+
+    # -- control from other threads ---------------------------------------------------------------
+    def _wake(self) -> None:
+        try:
+            os.write(self._wake_w, b"x")
+        except OSError:
+            pass
+
+    def inject(self, data: bytes) -> None:
+        """Send raw bytes (garbage, corrupt packets) to the client at the next opportunity."""
+        with self._lock:
+            self._inject.append(bytes(data))
+        self._wake()
+
+    def drop(self) -> None:
+        """Break the link: close the TCP connection, or close the pty (the client's reads then fail)."""
+        with self._lock:
+            self._drop = True
+        self._wake()
+
+    def start(self) -> "EmulatorServer":
+        self._thread = threading.Thread(target=self.serve_forever, name="p2os-emulator", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop = True
+        self._wake()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._close_all()
+
+    def __enter__(self) -> "EmulatorServer":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # -- the loop ---------------------------------------------------------------------------------
+    def _close_all(self) -> None:
+        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
+            if fd is not None:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        self._master = self._slave = None
+        self._wake_r = self._wake_w = None  # type: ignore[assignment]
+        for s in (self._conn, self._listen):
+            if s is not None:
+                try:
+                    s.close()
+                except OSError:
+                    pass
+        self._conn = self._listen = None
+
+    def _write(self, data: bytes) -> None:
+        if not data:
+            return
+        if self._conn is not None:
+            try:
+                self._conn.sendall(data)
+            except OSError:
+                self._lose_client()
+        elif self._master is not None:
+            try:
+                os.write(self._master, data)
+            except OSError as e:
+                # No client reading and the pty buffer is full: the bytes are lost, as on a cable.
+                if e.errno not in (errno.EAGAIN, errno.EWOULDBLOCK, errno.EIO):
+                    raise
+
+    def _lose_client(self) -> None:
+        if self._conn is not None:
+            try:
+                self._conn.close()
+            except OSError:
+                pass
+            self._conn = None
+            self.core.disconnect(self.clock())
+            self.core.decoder.reset()
+
+    def serve_forever(self) -> None:
+        """Serve until ``stop()`` (or KeyboardInterrupt in the caller's thread)."""
+        core = self.core
+        while not self._stop:
+            with self._lock:
+                inject, self._inject = self._inject, []
+                drop, self._drop = self._drop, False
+            if drop:
+                if self.transport == "tcp":
+                    self._lose_client()
+                elif self._master is not None:
+                    os.close(self._master)
+                    os.close(self._slave)  # type: ignore[arg-type]
+                    self._master = self._slave = None
+                    core.disconnect(self.clock())
+            for chunk in inject:
+                self._write(chunk)
+            rlist = [self._wake_r]
+            if self._conn is not None:
+                rlist.append(self._conn)
+            elif self._listen is not None:
+                rlist.append(self._listen)
+            if self._master is not None:
+                rlist.append(self._master)
+            deadline = core.next_deadline()
+            timeout = 0.5 if deadline is None else max(0.0, deadline - self.clock())
+            ready, _, _ = select.select(rlist, [], [], timeout)
+            now = self.clock()
+            for r in ready:
+                if r == self._wake_r:
+                    os.read(self._wake_r, 4096)
+                elif r is self._listen:
+                    conn, _ = self._listen.accept()
+                    conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                    self._conn = conn
+                    core.decoder.reset()
+                elif r is self._conn:
+                    try:
+                        data = self._conn.recv(4096)
+                    except OSError:
+                        data = b""
+                    if not data:
+                        self._lose_client()
+                        continue
+                    self._write(core.receive(data, now))
+                    if core.close_requested:
+                        core.close_requested = False
+                        self._lose_client()
+                elif r == self._master:
+                    try:
+                        data = os.read(self._master, 4096)
+                    except OSError:
+                        data = b""
+                    if data:
+                        self._write(core.receive(data, now))
+                        core.close_requested = False
+            self._write(core.tick(self.clock()))
