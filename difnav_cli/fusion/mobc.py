@@ -58,15 +58,18 @@ class MOBC(FusionStrategy):
         v_axis = np.linspace(-params.reverse_fraction * robot.v_max, robot.v_max, params.v_cells)
         w_axis = np.linspace(-robot.w_max, robot.w_max, params.w_cells)
         V, W = np.meshgrid(v_axis, w_axis, indexing="ij")
+        self.v_axis, self.w_axis = v_axis, w_axis
         self.actions = np.column_stack([V.ravel(), W.ravel()])   # (v_cells * w_cells, 2), v-major
         self.scale = np.array([params.width * robot.v_max, params.width * robot.w_max])
 
     def fuse(self, proposals: np.ndarray, R: np.ndarray) -> FusionResult:
         P, r = checked_inputs(proposals, R)
         p = self.params
-        # o_i(a) = exp(-|(a - u_i) / scale|^2 / 2), shape (n, actions)
-        d2 = (((self.actions[None, :, :] - P[:, None, :]) / self.scale) ** 2).sum(axis=2)
-        scores = np.exp(-0.5 * d2)
+        # o_i(a) = exp(-|(a - u_i) / scale|^2 / 2) = o_i^v(v_a) o_i^w(w_a): the grid is rectangular and
+        # the score separable, so two small exp tables and an outer product; shape (n, actions), v-major.
+        o_v = np.exp(-0.5 * ((self.v_axis[None, :] - P[:, :1]) / self.scale[0]) ** 2)
+        o_w = np.exp(-0.5 * ((self.w_axis[None, :] - P[:, 1:]) / self.scale[1]) ** 2)
+        scores = (o_v[:, :, None] * o_w[:, None, :]).reshape(len(r), -1)
         weighted = scores / r[:, None]
         total = order_free_sum(weighted)
 

@@ -61,12 +61,18 @@ class WeightedSum(FusionStrategy):
 
     Params = WeightedSumParams
 
+    def __init__(self, params: WeightedSumParams, robot):
+        super().__init__(params, robot)
+        self._gains: tuple[tuple[str, ...], np.ndarray] | None = None   # (names, gains) of the last lookup
+
     def fuse(self, proposals: np.ndarray, R: np.ndarray) -> FusionResult:
         P, _ = checked_inputs(proposals, R)
         if len(self.names) != len(P):
             raise ValueError(f"weighted_sum needs the controller names (FusionStrategy.names) in proposal "
                              f"order: expected {len(P)} names, but got {len(self.names)}")
-        g = gains_for(self.params, self.names)
+        if self._gains is None or self._gains[0] != self.names:
+            self._gains = (self.names, gains_for(self.params, self.names))
+        g = self._gains[1]
         share = g / g.sum()
         # u* = sum_i g_i u_i / sum_i g_i
         v, w = (share @ P).tolist()
