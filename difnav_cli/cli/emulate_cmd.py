@@ -1,9 +1,87 @@
-"""difnav emulate: protocol-true Pioneer emulator (live-robot issue)."""
+"""``difnav emulate``: a protocol-true Pioneer 2-DX (P2OS over loopback TCP or a pty) for ``difnav run``."""
 
 from __future__ import annotations
 
+import signal
+from pathlib import Path
+from typing import Optional
+
 import typer
+
+from difnav_cli.cli.common import cli_errors
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's command(s) to the root app."""
+    app.command("emulate")(emulate)
+
+
+def emulate(
+    world: Optional[Path] = typer.Option(None, "--world", "-w",
+                                         help="World file (worlds/*.yaml); free space with 5 m sonar if omitted."),
+    listen: str = typer.Option("tcp://127.0.0.1:8101", "--listen",
+                               help="TCP address to serve (loopback by default; port 0 picks a free one)."),
+    pty: bool = typer.Option(False, "--pty", help="Serve over a pseudo-terminal instead of TCP; prints its path."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the sonar noise."),
+    sonar_per_sip: int = typer.Option(16, "--sonar-per-sip", min=0, max=16,
+                                      help="Sonar readings per SIP (real firmware sends only a few)."),
+    log_commands: Optional[Path] = typer.Option(None, "--log-commands",
+                                                help="Append every received command (and events) to this file."),
+    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Stop after this many seconds."),
+) -> None:
+    """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
+
+    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM.
+    Exit codes: 0 stopped, 1 invalid world, 2 usage or I/O error.
+    """
+    import threading
+
+    from difnav_cli.robot.emulator import build_emulator, parse_listen
+
+    log_fh = None
+    with cli_errors():
+        host, port = ("127.0.0.1", 0) if pty else parse_listen(listen)
+        w = None
+        if world is not None:
+            from difnav_cli.sim.world import load_world
+
+            w = load_world(world)
+        if log_commands is not None:
+            try:
+                log_fh = open(log_commands, "a", encoding="utf-8")
+            except OSError as e:
+                from difnav_cli.errors import DifnavError
+
+                raise DifnavError(f"cannot write command log '{log_commands}': {e.strerror}", exit_code=2) from None
+        server = build_emulator(world=w, seed=seed, transport="pty" if pty else "tcp", host=host, port=port,
+                                sonar_per_sip=sonar_per_sip, log_file=log_fh)
+
+    def _terminate(signum, frame):  # SIGTERM ends the emulator like Ctrl-C
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    timer = None
+    if max_time is not None:
+        timer = threading.Timer(max_time, server.stop)
+        timer.daemon = True
+        timer.start()
+    where = "pty" if pty else "tcp"
+    typer.echo(f"difnav emulate: Pioneer p2dx on {where}, {'world ' + str(world) if world else 'free space'}")
+    typer.echo(f"port: {server.url}", color=False)
+    import sys
+
+    sys.stdout.flush()
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if timer is not None:
+            timer.cancel()
+        server.stop()
+        core = server.core
+        typer.echo(f"difnav emulate: stopped; {len(core.commands)} commands received, {core.sips_sent} SIPs sent, "
+                   f"{core.decoder.stats.bad_checksums} bad checksums ignored")
+        if log_fh is not None:
+            log_fh.close()

@@ -339,6 +339,7 @@ class EmulatorServer:
         self._drop = False
         self._stop = False
         self._thread: threading.Thread | None = None
+        self._running = False
         self._wake_r, self._wake_w = os.pipe()
         self._listen: socket.socket | None = None
         self._conn: socket.socket | None = None
@@ -364,8 +365,11 @@ class EmulatorServer:
 
     # -- control from other threads ---------------------------------------------------------------
     def _wake(self) -> None:
+        fd = self._wake_w
+        if fd is None:
+            return
         try:
-            os.write(self._wake_w, b"x")
+            os.write(fd, b"x")
         except OSError:
             pass
 
@@ -387,11 +391,13 @@ class EmulatorServer:
         return self
 
     def stop(self) -> None:
+        """Stop serving and release the port (idempotent; callable from any thread)."""
         self._stop = True
         self._wake()
-        if self._thread is not None:
+        if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
-        self._close_all()
+        if not self._running:
+            self._close_all()
 
     def __enter__(self) -> "EmulatorServer":
         return self.start()
@@ -401,6 +407,10 @@ class EmulatorServer:
 
     # -- the loop ---------------------------------------------------------------------------------
     def _close_all(self) -> None:
+        with self._lock:
+            self._close_all_locked()
+
+    def _close_all_locked(self) -> None:
         for fd in (self._master, self._slave, self._wake_r, self._wake_w):
             if fd is not None:
                 try:
@@ -445,6 +455,14 @@ class EmulatorServer:
 
     def serve_forever(self) -> None:
         """Serve until ``stop()`` (or KeyboardInterrupt in the caller's thread)."""
+        self._running = True
+        try:
+            self._loop()
+        finally:
+            self._running = False
+            self._close_all()
+
+    def _loop(self) -> None:
         core = self.core
         while not self._stop:
             with self._lock:
@@ -500,3 +518,88 @@ class EmulatorServer:
                         self._write(core.receive(data, now))
                         core.close_requested = False
             self._write(core.tick(self.clock()))
+
+
+class SimBody:
+    """The built-in simulator as an emulator body: ``RobotBody`` kinematics (acceleration limits),
+    the ray-cast ``SonarModel`` and the world's grid for collisions.
+
+    A step that would put the body inside an obstacle is refused: the body stays where it was with
+    zero velocity and ``stalled`` is set (the SIP then reports both wheels stalled, as the robot does
+    when it pushes against a wall); it clears as soon as a step is free again.
+    """
+
+    def __init__(self, world, *, seed: int = 0, robot=None, sonar=None):
+        import numpy as np
+
+        from difnav_cli.params import RobotParams, SonarParams
+        from difnav_cli.sim.kinematics import RobotBody
+        from difnav_cli.sim.sonar_model import SonarModel
+
+        self._robot = robot or RobotParams()
+        self._make_body = RobotBody
+        self.world = world
+        self._body = RobotBody(world.start, self._robot)
+        self._sonar = SonarModel(world.grid, world.sonar, np.random.default_rng(seed), sonar=sonar or SonarParams())
+        self.stalled = False
+
+    @property
+    def pose(self) -> Pose:
+        return self._body.pose
+
+    @property
+    def v(self) -> float:
+        return 0.0 if self.stalled else float(self._body.v)
+
+    @property
+    def w(self) -> float:
+        return 0.0 if self.stalled else float(self._body.w)
+
+    def clearance(self, pose: Pose | None = None) -> float:
+        """Distance (m) from the body's edge to the nearest obstacle (negative: overlapping)."""
+        p = pose or self.pose
+        return float(self.world.grid.clearance(p.x, p.y)) - self._robot.radius
+
+    def step(self, v: float, w: float, dt: float) -> Pose:
+        prev = self._body.pose
+        new = self._body.step(v, w, dt)
+        if self.clearance(new) < 0.0:
+            self._body = self._make_body(prev, self._robot)
+            self.stalled = True
+        else:
+            self.stalled = False
+        return self._body.pose
+
+    def read_sonar(self) -> list[float]:
+        return [float(r) for r in self._sonar.read(self._body.pose)]
+
+
+def parse_listen(listen: str) -> tuple[str, int]:
+    """``tcp://HOST:PORT`` -> (host, port); raises ``DifnavError`` (exit 2) otherwise."""
+    from difnav_cli.errors import DifnavError
+
+    if not listen.startswith("tcp://"):
+        raise DifnavError(f"expected --listen tcp://HOST:PORT, but got '{listen}'", exit_code=2)
+    host, sep, port = listen[len("tcp://"):].rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise DifnavError(f"expected --listen tcp://HOST:PORT with a port 0-65535, but got '{listen}'", exit_code=2)
+    return host.strip("[]"), int(port)
+
+
+def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: str = "127.0.0.1",
+                   port: int = 8101, sonar_per_sip: int = N_SONARS, log_file: TextIO | None = None,
+                   body: Body | None = None) -> EmulatorServer:
+    """An emulator server (not started): ``body`` if given, else ``SimBody(world)``, else ``FreeBody()``.
+
+    Raises ``DifnavError`` (exit 2) when the TCP address cannot be bound.
+    """
+    from difnav_cli.errors import DifnavError
+
+    if body is None:
+        body = SimBody(world, seed=seed) if world is not None else FreeBody()
+    core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file)
+    try:
+        return EmulatorServer(core, transport=transport, host=host, port=port)
+    except OSError as e:
+        where = "a pseudo-terminal" if transport == "pty" else f"tcp://{host}:{port}"
+        raise DifnavError(f"cannot listen on {where}: {e.strerror or e}", exit_code=2) from None
