@@ -24,6 +24,7 @@ API (``where`` is the dotted path used in messages, e.g. ``'controllers.corridor
     ``allow_inf``); a plain ``1e-6`` (a string to YAML 1.1) is accepted as the number it reads as.
     ``bounds``: gt, ge, lt, le (exclusive / inclusive), checked with E006.
 ``r.name(node, where, registry) -> str | None``   E007 for a name the registry does not know
+``child(node, key) -> Node | None``   a mapping's value node by key, recording nothing
 ``r.read_params(node, ParamsClass, where, reserved=()) -> ParamsClass``
     Validate a block against a frozen dataclass whose fields are ``config.fields.param``: missing
     keys take the default, unknown keys are E003 (``reserved`` keys are the caller's, e.g. ``type``),
@@ -298,4 +299,14 @@ class Reader:
 
 _MISSING = object()
 
-__all__ = ["Reader", "MappingView"]
+
+def child(node: Node | None, key: str) -> Node | None:
+    """The value node of ``key`` in a mapping node (first occurrence), or None; records nothing."""
+    if isinstance(node, MappingNode):
+        for knode, vnode in node.value:
+            if isinstance(knode, ScalarNode) and knode.value == key:
+                return vnode
+    return None
+
+
+__all__ = ["Reader", "MappingView", "child"]
