@@ -1,10 +1,222 @@
-"""``difnav rules``: check, show, eval and schema of rule bases (rule-base issue)."""
+"""``difnav rules``: check, show, eval and schema of rule bases (rules/*.yaml).
+
+Thin typer commands over library functions (config.lint.lint_file, config.rulebase.load_rulebase,
+fuzzy.Supervisor, config.schema.rulebase_schema). Only this layer prints and picks exit codes:
+0 clean, 1 invalid rule base (errors; warnings too with ``--strict``), 2 usage or I/O error.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+from pathlib import Path
+from typing import List, Optional
+
 import typer
+
+from difnav_cli.config.diagnostics import ConfigError, Diagnostic
+from difnav_cli.errors import DifnavError
+
+
+def _fail(exc: Exception) -> typer.Exit:
+    """Print a library error (one line per diagnostic) on stderr and return the Exit to raise."""
+    if isinstance(exc, ConfigError):
+        for d in exc.diagnostics:
+            typer.echo(d.format(), err=True)
+        return typer.Exit(1)
+    typer.echo(f"error: {exc}", err=True)
+    return typer.Exit(getattr(exc, "exit_code", 2))
+
+
+def check(files: List[Path], strict: bool = False, fmt: str = "text") -> int:
+    """Lint ``files``; print the diagnostics; return the exit code (0 / 1 / 2)."""
+    from difnav_cli.config.lint import lint_file
+
+    every: list[Diagnostic] = []
+    io_error = False
+    for path in files:
+        try:
+            diags = lint_file(path)
+        except DifnavError as exc:
+            io_error = True
+            diags = [Diagnostic(str(path), 0, 0, "error", "E000", str(exc).removeprefix(f"{path}: "))]
+        every.extend(diags)
+        if fmt == "text":
+            for d in diags:
+                typer.echo(d.format())
+            if not diags:
+                typer.echo(f"{path}: ok")
+    if fmt == "json":
+        typer.echo(json.dumps([d.as_dict() for d in every], indent=2))
+    n_err = sum(d.severity == "error" for d in every)
+    n_warn = len(every) - n_err
+    if fmt == "text" and every:
+        typer.echo(f"{n_err} error{'s' * (n_err != 1)}, {n_warn} warning{'s' * (n_warn != 1)} "
+                   f"in {len(files)} file{'s' * (len(files) != 1)}", err=True)
+    if io_error:
+        return 2
+    if n_err or (strict and n_warn):
+        return 1
+    return 0
+
+
+def evaluate(path: Path, d_min: float, d_l: float, d_r: float) -> dict:
+    """The supervisor on one situation: features, unscaled R per controller, fired rules (a dict)."""
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.fuzzy.supervisor import Supervisor
+
+    for name, v in (("--d-min", d_min), ("--d-l", d_l), ("--d-r", d_r)):
+        if math.isnan(v) or v < 0.0:
+            raise DifnavError(f"{name}: expected a distance >= 0 m, but got {v}", exit_code=2)
+    rb = load_rulebase(path)
+    top = rb.sonar.max_range  # a reading at or beyond the maximum range means "nothing seen" (SPEC §3)
+    d_min, d_l, d_r = (min(v, top) for v in (d_min, d_l, d_r))
+    features = {"d_min": d_min, "side_product": d_l * d_r, "side_min": min(d_l, d_r)}
+    sup = Supervisor(rb.fuzzy)
+    x = (features["d_min"], features["side_product"], features["side_min"])
+    R = dict(zip(sup.names, sup.covariances(*x)))
+    return {"features": features, "R": R, "fired": sup.explain(*x)}
+
+
+def _show_eval(result: dict, path: Path) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from difnav_cli.config.rulebase import load_rulebase
+
+    rb = load_rulebase(path)
+    console = Console()
+    f = result["features"]
+    console.print(f"features: d_min = {f['d_min']:g} m, side_product = {f['side_product']:g} m^2, "
+                  f"side_min = {f['side_min']:g} m")
+    t = Table(title="covariance per controller (unscaled)")
+    t.add_column("controller")
+    t.add_column("R", justify="right")
+    for name, value in result["R"].items():
+        t.add_row(name, f"{value:.6g}")
+    console.print(t)
+    tables = {tb.name: tb for tb in rb.fuzzy.tables}
+    ft = Table(title="rules fired",
+               caption="; ".join(f"{tb.name} consequents: {'/'.join(tb.outputs)}" for tb in rb.fuzzy.tables))
+    for col in ("table", "row", "column", "strength", "consequents"):
+        ft.add_column(col, justify="right" if col == "strength" else "left")
+    for rule in result["fired"]:
+        tb = tables[rule["table"]]
+        cell = tb.cells[tb.row_sets.index(rule["row"])][tb.column_sets.index(rule["column"])]
+        cons = "/".join(cell)
+        ft.add_row(rule["table"], f"{tb.rows} is {rule['row']}", f"{tb.columns} is {rule['column']}",
+                   f"{rule['strength']:.4f}", cons)
+    console.print(ft)
+
+
+_BLOCKS = " ▁▂▃▄▅▆▇█"
+
+
+def _sparkline(shape, lo: float, hi: float, width: int = 40) -> str:
+    xs = [lo + (hi - lo) * i / (width - 1) for i in range(width)]
+    return "".join(_BLOCKS[round(shape.mu(x) * (len(_BLOCKS) - 1))] for x in xs)
+
+
+def show(path: Path) -> None:
+    """Render the rule base: membership functions, singletons, the paper-shaped tables, parameters."""
+    import dataclasses
+
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    from difnav_cli.config.rulebase import load_rulebase
+
+    rb = load_rulebase(path)
+    console = Console()
+    console.print(f"[bold]{path}[/bold]  conjunction: {rb.fuzzy.conjunction}")
+    for inp in rb.fuzzy.inputs:
+        shapes = [s.build() for s in inp.sets]
+        finite = [p for s in inp.sets for p in s.points if math.isfinite(p)]
+        hi = min(inp.universe[1], 1.15 * max(finite)) if finite else inp.universe[1]
+        t = Table(title=escape(f"{inp.name} ({inp.unit}), universe [{inp.universe[0]:g}, {inp.universe[1]:g}]"))
+        t.add_column("set")
+        t.add_column("shape")
+        t.add_column("points")
+        t.add_column(escape(f"membership over [0, {hi:.3g}] {inp.unit}"))
+        for s, sh in zip(inp.sets, shapes):
+            pts = ", ".join("inf" if math.isinf(p) and p > 0 else "-inf" if math.isinf(p) else f"{p:g}" for p in s.points)
+            t.add_row(s.name, s.shape, f"({pts})", _sparkline(sh, 0.0, hi, width=32))
+        console.print(t)
+    st = Table(title="singletons (unscaled covariance)")
+    for name, _ in rb.fuzzy.singletons:
+        st.add_column(name, justify="right")
+    st.add_row(*[f"{v:g}" for _, v in rb.fuzzy.singletons])
+    console.print(st)
+    for tb in rb.fuzzy.tables:
+        t = Table(title=f"{tb.name}: rows {tb.rows}, columns {tb.columns}",
+                  caption=f"each cell reads R of {' / '.join(tb.outputs)}")
+        t.add_column(f"{tb.rows} \\ {tb.columns}", style="bold")
+        for c in tb.column_sets:
+            t.add_column(c, justify="center")
+        for r, row in zip(tb.row_sets, tb.cells):
+            t.add_row(r, *["/".join(cell) for cell in row])
+        console.print(t)
+    pt = Table(title="parameters")
+    pt.add_column("block")
+    pt.add_column("key")
+    pt.add_column("value", justify="right")
+    pt.add_column("unit")
+    blocks = [("robot", rb.robot), ("sonar", rb.sonar)]
+    blocks += [(f"controllers.{c.name} ({c.type})", c.params) for c in rb.controllers]
+    blocks.append((f"fusion ({rb.fusion.type})", rb.fusion.params))
+    for label, params in blocks:
+        for i, fld in enumerate(dataclasses.fields(params)):
+            pt.add_row(label if i == 0 else "", fld.name, f"{getattr(params, fld.name)!s}",
+                       (fld.metadata or {}).get("unit", ""))
+    console.print(pt)
 
 
 def register(app: typer.Typer) -> None:
     rules = typer.Typer(help="Lint, display and evaluate fuzzy rule bases (rules/*.yaml).", no_args_is_help=True)
     app.add_typer(rules, name="rules")
+
+    @rules.command("check")
+    def check_cmd(
+        files: List[Path] = typer.Argument(..., help="Rule-base files to check.", show_default=False),
+        strict: bool = typer.Option(False, "--strict", help="Warnings fail too (exit 1)."),
+        fmt: str = typer.Option("text", "--format", help="Output: text (one line per diagnostic) or json."),
+    ) -> None:
+        """Validate rule bases: schema, membership order and coverage, tables, singletons, limits."""
+        if fmt not in ("text", "json"):
+            typer.echo(f"error: --format: expected text or json, but got '{fmt}'", err=True)
+            raise typer.Exit(2)
+        raise typer.Exit(check(files, strict=strict, fmt=fmt))
+
+    @rules.command("show")
+    def show_cmd(file: Path = typer.Argument(..., help="Rule-base file.", show_default=False)) -> None:
+        """Show the membership functions and the rule tables, shaped like the paper's Tables 1 and 2."""
+        try:
+            show(file)
+        except (ConfigError, DifnavError) as exc:
+            raise _fail(exc) from None
+
+    @rules.command("eval")
+    def eval_cmd(
+        file: Path = typer.Argument(..., help="Rule-base file.", show_default=False),
+        d_min: float = typer.Option(..., "--d-min", help="Least frontal sonar distance (m).", show_default=False),
+        d_l: float = typer.Option(..., "--d-l", help="Left side distance (m).", show_default=False),
+        d_r: float = typer.Option(..., "--d-r", help="Right side distance (m).", show_default=False),
+        as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+    ) -> None:
+        """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules."""
+        try:
+            result = evaluate(file, d_min, d_l, d_r)
+            if as_json:
+                typer.echo(json.dumps(result, indent=2))
+            else:
+                _show_eval(result, file)
+        except (ConfigError, DifnavError) as exc:
+            raise _fail(exc) from None
+
+    @rules.command("schema")
+    def schema_cmd() -> None:
+        """Print the JSON Schema of the rule-base format (for editors: yaml-language-server)."""
+        from difnav_cli.config.schema import rulebase_schema
+
+        typer.echo(json.dumps(rulebase_schema(), indent=2))

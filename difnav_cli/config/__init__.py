@@ -9,6 +9,7 @@ Every diagnostic prints as ``path:line:col: severity[CODE]: message``. Codes are
 
 | code | severity | meaning |
 |------|----------|---------|
+| E000 | error   | the file cannot be read (missing, a directory, no permission): exit 2 |
 | E001 | error   | YAML syntax error |
 | E002 | error   | duplicate key in a mapping (PyYAML would silently keep the last) |
 | E003 | error   | unknown key (with "did you mean ...?") |
@@ -22,8 +23,8 @@ Every diagnostic prints as ``path:line:col: severity[CODE]: message``. Codes are
 | E101 | error   | membership parameters not ordered, or not finite (open shoulders excepted) |
 | E102 | error   | membership parameter outside the input's universe |
 | E103 | error   | coverage gap: an interval of the universe belongs to no set (the fuzzy mean divides by zero) |
-| E104 | error   | table incomplete: a row, column or cell missing or extra |
-| E105 | error   | a table names a set (or singleton) that is not declared |
+| E104 | error   | table incomplete: a row, column or cell missing or extra; a controller in two tables |
+| E105 | error   | a table names an input, set or singleton that is not declared |
 | E106 | error   | a table cell lacks a consequent for one of its controllers |
 | E107 | error   | singleton not positive |
 | W108 | warning | singletons not strictly increasing in their declared order (TS < S < M < B < TB) |
