@@ -241,7 +241,7 @@ class EmulatorCore:
 
     def tick(self, now: float) -> bytes:
         """Advance the body and return a SIP if one is due (else b'')."""
-        if not self.is_open or now < self._next_sip:
+        if not self.is_open or now < self._next_sip - 1e-6:  # tolerate float drift of the schedule
             return b""
         if self.watchdog > 0 and now - self._last_rx > self.watchdog and not self._watchdog_tripped:
             self._watchdog_tripped = True
