@@ -315,3 +315,14 @@ def test_difnav_emulate_cli_over_pty(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+
+
+def test_hostbaud_request_is_sent_and_session_continues():
+    srv = make_server("pty")
+    try:
+        with link_to(srv, host_baud=38400) as link:
+            assert link.read_state(0.5) is not None
+        assert any(c.name == "HOSTBAUD" and c.arg == 2 for c in srv.core.commands)
+        assert_clean_shutdown(srv.core)
+    finally:
+        srv.stop()

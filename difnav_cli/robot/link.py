@@ -78,7 +78,7 @@ class RobotState:
     into it since the last ``read_state``) refreshed.
     """
 
-    t: float                         # receipt time on the link's clock (s)
+    t: float                         # when the read that completed this SIP returned (link's clock, s)
     seq: int                         # SIPs decoded so far, this one included
     pose: Pose
     v: float                         # m/s, mean wheel speed
@@ -167,6 +167,7 @@ class RobotLink:
         self._stamp = [-math.inf] * N_SONARS
         self._fresh: set[int] = set()
         self._last_sip_t = 0.0
+        self._rx_t = 0.0               # when the last chunk was read (s): a SIP's receipt time
         self._opened_t = 0.0
         self._last_tx = 0.0
         self._latest: RobotState | None = None
@@ -298,6 +299,7 @@ class RobotLink:
             raise
         except Exception as e:
             raise LinkClosedError(f"robot link '{self.port}' closed or failed: {_first_line(e)}") from None
+        self._rx_t = self.clock()
         self._n["bytes_in"] += len(data)
         self._queue.extend(self._decoder.feed(data))
         return True
@@ -411,7 +413,7 @@ class RobotLink:
     def _to_state(self, sip: p2os.Sip) -> RobotState:
         f = self.factors
         assert f is not None and self._odo is not None
-        now = self.clock()
+        now = self._rx_t
         self._last_sip_t = now
         self._n["sips"] += 1
         x_mm, y_mm, th = self._odo.update(sip.xpos, sip.ypos, sip.thpos)
