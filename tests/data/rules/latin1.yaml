@@ -1,0 +1,2 @@
+robot:
+  v_max: ÿ
