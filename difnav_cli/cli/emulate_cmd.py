@@ -27,6 +27,8 @@ def emulate(
                                       help="Sonar readings per SIP (real firmware sends only a few)."),
     log_commands: Optional[Path] = typer.Option(None, "--log-commands",
                                                 help="Append every received command (and events) to this file."),
+    baud: Optional[int] = typer.Option(None, "--baud", min=300,
+                                       help="Pace output like a serial line at this rate (e.g. 9600: a 16-sonar SIP takes 93 ms)."),
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Stop after this many seconds."),
 ) -> None:
     """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
@@ -54,7 +56,7 @@ def emulate(
 
                 raise DifnavError(f"cannot write command log '{log_commands}': {e.strerror}", exit_code=2) from None
         server = build_emulator(world=w, seed=seed, transport="pty" if pty else "tcp", host=host, port=port,
-                                sonar_per_sip=sonar_per_sip, log_file=log_fh)
+                                sonar_per_sip=sonar_per_sip, log_file=log_fh, baud=baud)
 
     def _terminate(signum, frame):  # SIGTERM ends the emulator like Ctrl-C
         raise KeyboardInterrupt

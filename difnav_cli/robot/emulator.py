@@ -328,12 +328,14 @@ class EmulatorServer:
     """
 
     def __init__(self, core: EmulatorCore, *, transport: str = "tcp", host: str = "127.0.0.1",
-                 port: int = 8101, clock: Callable[[], float] = time.monotonic):
+                 port: int = 8101, clock: Callable[[], float] = time.monotonic, baud: int | None = None):
         if transport not in ("tcp", "pty"):
             raise ValueError(f"expected transport 'tcp' or 'pty', but got {transport!r}")
         self.core = core
         self.transport = transport
         self.clock = clock
+        # Pace output like a serial line of this rate (10 bits per byte, 8N1); None = as fast as possible.
+        self.baud = baud
         self._lock = threading.Lock()
         self._inject: list[bytes] = []
         self._drop = False
@@ -430,6 +432,8 @@ class EmulatorServer:
     def _write(self, data: bytes) -> None:
         if not data:
             return
+        if self.baud:
+            time.sleep(len(data) * 10.0 / self.baud)
         if self._conn is not None:
             try:
                 self._conn.sendall(data)
@@ -588,7 +592,7 @@ def parse_listen(listen: str) -> tuple[str, int]:
 
 def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: str = "127.0.0.1",
                    port: int = 8101, sonar_per_sip: int = N_SONARS, log_file: TextIO | None = None,
-                   body: Body | None = None) -> EmulatorServer:
+                   body: Body | None = None, baud: int | None = None) -> EmulatorServer:
     """An emulator server (not started): ``body`` if given, else ``SimBody(world)``, else ``FreeBody()``.
 
     Raises ``DifnavError`` (exit 2) when the TCP address cannot be bound.
@@ -599,7 +603,7 @@ def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: s
         body = SimBody(world, seed=seed) if world is not None else FreeBody()
     core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file)
     try:
-        return EmulatorServer(core, transport=transport, host=host, port=port)
+        return EmulatorServer(core, transport=transport, host=host, port=port, baud=baud)
     except OSError as e:
         where = "a pseudo-terminal" if transport == "pty" else f"tcp://{host}:{port}"
         raise DifnavError(f"cannot listen on {where}: {e.strerror or e}", exit_code=2) from None
