@@ -232,3 +232,44 @@ def test_parse_listen():
     for bad in ("udp://x:1", "tcp://127.0.0.1", "tcp://:80", "tcp://h:99999"):
         with pytest.raises(DifnavError):
             parse_listen(bad)
+
+
+WALL_WORLD = """
+name: wall
+start: {x: 0.0, y: 0.0, heading_deg: 0.0}
+goal: {x: 3.0, y: 0.0}
+obstacles:
+  - rect: [1.0, -1.0, 1.1, 1.0]
+sonar: {range_sigma: 0.0, dropout: 0.0}
+"""
+
+
+def test_sim_body_sonar_sees_the_wall_and_stalls_against_it():
+    world_mod = pytest.importorskip("difnav_cli.sim.world")
+    from difnav_cli.robot.emulator import SimBody
+
+    body = SimBody(world_mod.load_world_text(WALL_WORLD), seed=1)
+    core = EmulatorCore(body)
+    opened(core)
+    s = sip_at(core, 0.1)
+    front = dict(s.sonars)
+    # Sonars 3 and 4 sit 166 mm ahead of the centre and look +-10 deg: the wall face is 1.0 m ahead.
+    for n in (3, 4):
+        assert front[n] * 0.268 == pytest.approx((1000 - 166) / math.cos(math.radians(10)), abs=60)
+    core.receive(p2os.vel(300), 0.1)
+    t = 0.1
+    stalled = None
+    for _ in range(60):
+        t += 0.1
+        core.receive(p2os.pulse(), t)
+        s = sip_at(core, t)
+        if s.stalled:
+            stalled = s
+            break
+    assert stalled is not None and stalled.stall_bump == 0x0101
+    # Stopped short of the wall: centre within one step of radius 0.25 m from the face at x = 1.0.
+    assert 0.70 <= body.true_pose.x <= 0.75
+    core.receive(p2os.vel(-200), t)
+    s = sip_at(core, t + 0.1)
+    s = sip_at(core, t + 0.2)
+    assert not s.stalled and body.true_pose.x < 0.75

@@ -525,54 +525,64 @@ class EmulatorServer:
 
 
 class SimBody:
-    """The built-in simulator as an emulator body: ``RobotBody`` kinematics (acceleration limits),
-    the ray-cast ``SonarModel`` and the world's grid for collisions.
+    """The built-in simulator as an emulator body: ``RobotBody`` kinematics (acceleration limits,
+    substep collision checks against the world's grid), the ray-cast ``SonarModel`` and the world's
+    odometry drift (``Odometry``).
 
     A step that would put the body inside an obstacle is refused: the body stays where it was with
     zero velocity and ``stalled`` is set (the SIP then reports both wheels stalled, as the robot does
-    when it pushes against a wall); it clears as soon as a step is free again.
+    when it pushes against a wall); it clears as soon as a step is free again, so the client can back
+    away. ``pose`` is the odometry pose (what the robot reports); ``true_pose`` is the truth.
     """
 
     def __init__(self, world, *, seed: int = 0, robot=None, sonar=None):
         import numpy as np
 
         from difnav_cli.params import RobotParams, SonarParams
-        from difnav_cli.sim.kinematics import RobotBody
+        from difnav_cli.sim.kinematics import Odometry, RobotBody
         from difnav_cli.sim.sonar_model import SonarModel
 
         self._robot = robot or RobotParams()
-        self._make_body = RobotBody
+        self._make_body = lambda pose: RobotBody(pose, self._robot, grid=world.grid)
         self.world = world
-        self._body = RobotBody(world.start, self._robot)
-        self._sonar = SonarModel(world.grid, world.sonar, np.random.default_rng(seed), sonar=sonar or SonarParams())
+        self._body = self._make_body(world.start)
+        self._sonar = SonarModel(world.grid, world.sonar, np.random.default_rng(seed),
+                                 sonar=sonar or SonarParams())
+        self._odo = Odometry(world.start, world.odometry, np.random.default_rng([seed, 1]))
         self.stalled = False
+        self.collisions = 0  # steps refused because they would hit an obstacle
 
     @property
-    def pose(self) -> Pose:
+    def true_pose(self) -> Pose:
         return self._body.pose
 
     @property
+    def pose(self) -> Pose:
+        return self._odo.pose
+
+    @property
     def v(self) -> float:
-        return 0.0 if self.stalled else float(self._body.v)
+        return float(self._body.v)
 
     @property
     def w(self) -> float:
-        return 0.0 if self.stalled else float(self._body.w)
+        return float(self._body.w)
 
-    def clearance(self, pose: Pose | None = None) -> float:
-        """Distance (m) from the body's edge to the nearest obstacle (negative: overlapping)."""
-        p = pose or self.pose
+    def clearance(self) -> float:
+        """Distance (m) from the body's edge to the nearest obstacle at the true pose."""
+        p = self._body.pose
         return float(self.world.grid.clearance(p.x, p.y)) - self._robot.radius
 
     def step(self, v: float, w: float, dt: float) -> Pose:
         prev = self._body.pose
-        new = self._body.step(v, w, dt)
-        if self.clearance(new) < 0.0:
-            self._body = self._make_body(prev, self._robot)
+        self._body.step(v, w, dt)
+        if self._body.collided:
+            self._body = self._make_body(prev)   # wheels stalled: no motion, zero speed
             self.stalled = True
+            self.collisions += 1
         else:
             self.stalled = False
-        return self._body.pose
+        return self._odo.update(self._body.pose)
 
     def read_sonar(self) -> list[float]:
         return [float(r) for r in self._sonar.read(self._body.pose)]
