@@ -1,0 +1,290 @@
+"""Simulation worlds: YAML (metres) -> validated ``World`` with its occupancy grid (issue 4).
+
+Format (every key documented in worlds/*.yaml; JSON Schema in worlds/world.schema.json)::
+
+    name: office                  # optional, default: the file name without extension
+    description: ...              # optional
+    resolution: 0.05              # optional, grid cell size (m), default 0.05
+    time_limit: 300               # optional, seconds before the run ends as a timeout, default 300
+    bounds: [x0, y0, x1, y1]      # optional, grid extent (m); default: everything + 0.5 m margin
+    start: {x: 0, y: 0, heading_deg: 0}   # heading in degrees, CCW from +x
+    goal: {x: 12, y: 5}
+    obstacles:                    # optional list; each item has exactly one shape key
+      - rect: [x0, y0, x1, y1]    # axis-aligned rectangle
+      - segment: [x0, y0, x1, y1]
+        thickness: 0.1            # optional, m, default 0.1
+      - circle: [x, y, r]
+    map:                          # optional ASCII map, '#' obstacle, '.' or ' ' free
+      origin: [x, y]              # world position of the lower-left corner of the LAST row
+      cell: 0.5                   # m per character
+      rows: |
+        #####
+        #...#
+    sonar: {...}                  # optional, SonarNoise fields (sim/sonar_model.py)
+    odometry: {...}               # optional, OdometryNoise fields (sim/kinematics.py)
+
+Diagnostic codes beyond the generic E0xx: E201 degenerate or unusable obstacle / map; E202 start or
+goal outside the grid, inside an obstacle or closer to one than the robot radius; E203 no
+collision-free path from start to goal (E202/E203 come from ``check_world``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from difnav_cli.config.diagnostics import ConfigError, Diagnostic
+from difnav_cli.config.reader import Reader
+from difnav_cli.config.yamlnodes import load_yaml_text, node_position
+from difnav_cli.geometry import Pose
+from difnav_cli.sim.grid import OccupancyGrid, rasterise
+from difnav_cli.sim.kinematics import OdometryNoise
+from difnav_cli.sim.sonar_model import SonarNoise
+
+DEFAULT_RESOLUTION = 0.05
+DEFAULT_TIME_LIMIT = 300.0
+DEFAULT_THICKNESS = 0.1
+#: Margin (m) added around everything when ``bounds`` is not given.
+MARGIN = 0.5
+
+_TOP = ("name", "description", "resolution", "time_limit", "bounds", "start", "goal", "obstacles", "map",
+        "sonar", "odometry")
+_SHAPES = ("rect", "segment", "circle")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One primitive as written: kind 'rect' (x0, y0, x1, y1), 'segment' (x0, y0, x1, y1, thickness)
+    or 'circle' (x, y, r), all in m."""
+
+    kind: str
+    values: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class World:
+    """A loaded world. start: Pose (m, rad); goal: (x, y) m; time_limit: s."""
+
+    name: str
+    description: str
+    grid: OccupancyGrid
+    start: Pose
+    goal: tuple[float, float]
+    time_limit: float
+    sonar: SonarNoise
+    odometry: OdometryNoise
+    path: str = ""
+    obstacles: tuple[Obstacle, ...] = ()
+    #: (line, column) of the start and goal entries, for diagnostics of ``check_world``.
+    marks: dict = field(default_factory=dict, compare=False, repr=False)
+
+
+def load_world(path: str | os.PathLike) -> World:
+    """Load and validate a world file; raises ConfigError (all diagnostics) or DifnavError (I/O)."""
+    return _build(Reader.from_file(path), str(path))
+
+
+def load_world_text(text: str, path: str = "<string>") -> World:
+    """The same from a string (tests)."""
+    return _build(Reader(load_yaml_text(text, path)), path)
+
+
+def _point(r: Reader, node, where: str, keys: tuple[str, ...]) -> tuple[float, ...] | None:
+    view = r.mapping(node, where, required=keys)
+    if view is None:
+        return None
+    vals = [r.number(view.get(k), f"{where}.{k}") if k in view else None for k in keys]
+    return None if any(v is None for v in vals) else tuple(vals)  # type: ignore[return-value]
+
+
+def _build(r: Reader, path: str) -> World:
+    top = r.mapping(r.root, "", required=("start", "goal"), optional=_TOP)
+    if top is None:
+        r.raise_if_errors()
+        raise ConfigError([Diagnostic(path, 1, 1, "error", "E004", "expected a mapping at the top level")])
+    name = Path(path).stem
+    if "name" in top:
+        name = r.string(top.get("name"), "name") or name
+    description = ""
+    if "description" in top:
+        description = r.string(top.get("description"), "description") or ""
+    res = DEFAULT_RESOLUTION
+    if "resolution" in top:
+        res = r.number(top.get("resolution"), "resolution", ge=0.005, le=1.0) or DEFAULT_RESOLUTION
+    time_limit = DEFAULT_TIME_LIMIT
+    if "time_limit" in top:
+        time_limit = r.number(top.get("time_limit"), "time_limit", gt=0.0) or DEFAULT_TIME_LIMIT
+    start = _point(r, top.get("start"), "start", ("x", "y", "heading_deg"))
+    goal = _point(r, top.get("goal"), "goal", ("x", "y"))
+
+    rects: list[tuple[float, float, float, float]] = []
+    segments: list[tuple[float, float, float, float, float]] = []
+    circles: list[tuple[float, float, float]] = []
+    obstacles: list[Obstacle] = []
+    if "obstacles" in top:
+        items = r.sequence(top.get("obstacles"), "obstacles") or []
+        for i, item in enumerate(items):
+            where = f"obstacles[{i}]"
+            view = r.mapping(item, where, optional=_SHAPES + ("thickness",))
+            if view is None:
+                continue
+            shapes = [k for k in _SHAPES if k in view]
+            if not shapes and len(view) < len(item.value):
+                continue  # its unknown key is already reported (E003, with a suggestion)
+            if len(shapes) != 1:
+                r.error(item, "E201", f"'{where}': expected exactly one of {', '.join(_SHAPES)}, "
+                                      f"but got {', '.join(shapes) or 'none'}")
+                continue
+            kind = shapes[0]
+            if "thickness" in view and kind != "segment":
+                r.error(view.key_node("thickness"), "E003", f"'{where}': 'thickness' applies to a segment only")
+            vnode = view.get(kind)
+            vals = r.numbers(vnode, f"{where}.{kind}", length=3 if kind == "circle" else 4)
+            if vals is None:
+                continue
+            if kind == "rect":
+                if vals[2] <= vals[0] or vals[3] <= vals[1]:
+                    r.error(vnode, "E201", f"'{where}.rect': expected x0 < x1 and y0 < y1, but got {list(vals)}")
+                    continue
+                rects.append(vals)  # type: ignore[arg-type]
+                obstacles.append(Obstacle("rect", vals))
+            elif kind == "segment":
+                thick = DEFAULT_THICKNESS
+                if "thickness" in view:
+                    thick = r.number(view.get("thickness"), f"{where}.thickness", gt=0.0) or DEFAULT_THICKNESS
+                if vals[0] == vals[2] and vals[1] == vals[3]:
+                    r.error(vnode, "E201", f"'{where}.segment': expected two distinct end points, but got {list(vals)}")
+                    continue
+                segments.append((*vals, thick))  # type: ignore[arg-type]
+                obstacles.append(Obstacle("segment", (*vals, thick)))
+            else:
+                if vals[2] <= 0:
+                    r.error(vnode, "E201", f"'{where}.circle': expected a radius > 0, but got {vals[2]}")
+                    continue
+                circles.append(vals)  # type: ignore[arg-type]
+                obstacles.append(Obstacle("circle", vals))
+
+    cells: list[tuple[float, float, float, float]] = []
+    if "map" in top:
+        cells = _ascii_map(r, top.get("map"))
+
+    bounds = None
+    if "bounds" in top:
+        bnode = top.get("bounds")
+        bounds = r.numbers(bnode, "bounds", length=4)
+        if bounds is not None and (bounds[2] <= bounds[0] or bounds[3] <= bounds[1]):
+            r.error(bnode, "E201", f"'bounds': expected x0 < x1 and y0 < y1, but got {list(bounds)}")
+            bounds = None
+
+    sonar = r.read_params(top.get("sonar"), SonarNoise, "sonar") if "sonar" in top else SonarNoise()
+    odometry = r.read_params(top.get("odometry"), OdometryNoise, "odometry") if "odometry" in top else OdometryNoise()
+
+    if bounds is None and start is not None and goal is not None:
+        xs = [start[0], goal[0]]
+        ys = [start[1], goal[1]]
+        for (x0, y0, x1, y1) in rects + cells:
+            xs += [x0, x1]
+            ys += [y0, y1]
+        for (x0, y0, x1, y1, t) in segments:
+            xs += [x0 - t, x1 + t, x0 + t, x1 - t]
+            ys += [y0 - t, y1 + t, y0 + t, y1 - t]
+        for (x, y, rad) in circles:
+            xs += [x - rad, x + rad]
+            ys += [y - rad, y + rad]
+        bounds = (min(xs) - MARGIN, min(ys) - MARGIN, max(xs) + MARGIN, max(ys) + MARGIN)
+    if bounds is not None:
+        cells_n = ((bounds[2] - bounds[0]) / res) * ((bounds[3] - bounds[1]) / res)
+        if cells_n > 4_000_000:
+            r.error(top.get("bounds") or top.get("resolution") or r.root, "E201",
+                    f"the grid would have {cells_n:.0f} cells (at most 4000000): use a coarser resolution")
+    marks = {}
+    for key in ("start", "goal"):
+        if key in top:
+            marks[key] = node_position(top.get(key))
+    if start is not None and bounds is not None:
+        _inside(r, top.get("start"), "start", start, bounds)
+    if goal is not None and bounds is not None:
+        _inside(r, top.get("goal"), "goal", goal, bounds)
+    r.raise_if_errors()
+    assert start is not None and goal is not None and bounds is not None
+    grid = rasterise(res, bounds, rects=rects, segments=segments, circles=circles, cells=cells)
+    return World(name=name, description=description, grid=grid,
+                 start=Pose(start[0], start[1], math.radians(start[2])), goal=(goal[0], goal[1]),
+                 time_limit=time_limit, sonar=sonar, odometry=odometry, path=path,
+                 obstacles=tuple(obstacles), marks=marks)
+
+
+def _inside(r: Reader, node, where: str, p, bounds) -> None:
+    if not (bounds[0] < p[0] < bounds[2] and bounds[1] < p[1] < bounds[3]):
+        r.error(node, "E202", f"'{where}': ({p[0]:g}, {p[1]:g}) lies outside the world's bounds {list(bounds)}")
+
+
+def _ascii_map(r: Reader, node) -> list[tuple[float, float, float, float]]:
+    """Rectangles (one per run of '#' in a row) of an ASCII map block."""
+    view = r.mapping(node, "map", required=("origin", "cell", "rows"))
+    if view is None:
+        return []
+    origin = r.numbers(view.get("origin"), "map.origin", length=2) if "origin" in view else None
+    cell = r.number(view.get("cell"), "map.cell", gt=0.0) if "cell" in view else None
+    rows_node = view.get("rows")
+    text = r.string(rows_node, "map.rows") if rows_node is not None else None
+    if origin is None or cell is None or text is None:
+        return []
+    rows = text.rstrip("\n").split("\n")
+    line0, col0 = node_position(rows_node)
+    block = rows_node.style in ("|", ">")
+    out = []
+    n = len(rows)
+    for k, row in enumerate(rows):
+        y0 = origin[1] + (n - 1 - k) * cell
+        j = 0
+        while j < len(row):
+            ch = row[j]
+            if ch == "#":
+                j1 = j
+                while j1 < len(row) and row[j1] == "#":
+                    j1 += 1
+                out.append((origin[0] + j * cell, y0, origin[0] + j1 * cell, y0 + cell))
+                j = j1
+                continue
+            if ch not in ". ":
+                line = line0 + 1 + k if block else line0
+                r.diagnostics.append(Diagnostic(r.file, line, (col0 if not block else 1) + j, "error", "E201",
+                                                f"'map.rows': expected '#' (obstacle) or '.' (free), but got {ch!r}"))
+            j += 1
+    if not out:
+        r.warning(rows_node, "W204", "'map.rows': the map has no obstacle cell ('#')")
+    return out
+
+
+def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], float | None]:
+    """Semantic checks of ``worlds check``: (diagnostics, shortest path length m or None).
+
+    E202 start/goal inside an obstacle or closer to one than ``radius`` (m); E203 no collision-free
+    path for a disc of that radius.
+    """
+    from difnav_cli.sim.paths import shortest_path_length
+
+    diags: list[Diagnostic] = []
+    g = world.grid
+    for key, (x, y) in (("start", (world.start.x, world.start.y)), ("goal", world.goal)):
+        line, col = world.marks.get(key, (0, 0))
+        if g.occupied(x, y):
+            diags.append(Diagnostic(world.path, line, col, "error", "E202",
+                                    f"'{key}': ({x:g}, {y:g}) lies inside an obstacle"))
+            continue
+        c = g.clearance(x, y)
+        if c < radius:
+            diags.append(Diagnostic(world.path, line, col, "error", "E202",
+                                    f"'{key}': ({x:g}, {y:g}) is {c:.3f} m from an obstacle, closer than the "
+                                    f"robot radius {radius:g} m"))
+    if diags:
+        return diags, None
+    length = shortest_path_length(g, (world.start.x, world.start.y), world.goal, radius)
+    if length is None:
+        line, col = world.marks.get("goal", (0, 0))
+        diags.append(Diagnostic(world.path, line, col, "error", "E203",
+                                f"no collision-free path from start to goal for a robot of radius {radius:g} m"))
+    return diags, length
