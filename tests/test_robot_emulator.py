@@ -273,3 +273,21 @@ def test_sim_body_sonar_sees_the_wall_and_stalls_against_it():
     s = sip_at(core, t + 0.1)
     s = sip_at(core, t + 0.2)
     assert not s.stalled and body.true_pose.x < 0.75
+
+
+def test_scripted_faults():
+    from difnav_cli.robot.emulator import GARBAGE, Faults
+
+    core = EmulatorCore(FreeBody(), faults=Faults(silent_after=0.45, garbage_every=2, drop_after=0.75))
+    opened(core)
+    d = p2os.Decoder()
+    good = [len(d.feed(core.tick(0.1 * k))) for k in (1, 2, 3, 4)]
+    assert good == [1, 1, 1, 1]
+    # Every 2nd SIP came with GARBAGE and a broken copy: 2 bad checksums, all their bytes skipped.
+    sip_len = len(p2os.encode_sip(core.make_sip()))
+    assert d.stats.bad_checksums == 2
+    assert d.stats.garbage_bytes == 2 * (len(GARBAGE) + sip_len)
+    assert core.tick(0.5) == b"" and core.silent
+    assert not core.drop_requested
+    core.tick(0.8)
+    assert core.drop_requested

@@ -326,3 +326,38 @@ def test_hostbaud_request_is_sent_and_session_continues():
         assert_clean_shutdown(srv.core)
     finally:
         srv.stop()
+
+
+def test_difnav_emulate_cli_faults_garbage_then_silence():
+    proc = subprocess.Popen([sys.executable, "-m", "difnav_cli", "emulate", "--listen", "tcp://127.0.0.1:0",
+                             "--fault-garbage-every", "2", "--fault-silent-after", "0.8"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = None
+        for _ in range(5):
+            line = proc.stdout.readline()
+            if line.startswith("port: "):
+                port = line.split(": ", 1)[1].strip()
+                break
+        assert port and port.startswith("socket://127.0.0.1:")
+        with RobotLink(port, sync_timeout=0.5) as link:
+            with pytest.raises(LinkLostError):
+                for _ in range(40):
+                    if link.read_state(0.1, lost_after=0.5) is not None:
+                        link.send_velocity(0.1, 0.0)
+            st = link.stats
+            assert st.sips >= 5 and st.bad_checksums >= 2 and st.garbage_bytes > 0
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=5)
+
+
+def test_fault_drop_after_breaks_the_link_cleanly(server):
+    from dataclasses import replace
+
+    server.core.faults = replace(server.core.faults, drop_after=0.3)
+    with link_to(server) as link:
+        with pytest.raises(LinkClosedError):
+            for _ in range(30):
+                if link.read_state(0.1) is not None:
+                    link.send_velocity(0.1, 0.0)

@@ -28,7 +28,13 @@ def emulate(
     log_commands: Optional[Path] = typer.Option(None, "--log-commands",
                                                 help="Append every received command (and events) to this file."),
     baud: Optional[int] = typer.Option(None, "--baud", min=300,
-                                       help="Pace output like a serial line at this rate (e.g. 9600: a 16-sonar SIP takes 93 ms)."),
+                                       help="Pace output like a serial line at this rate (9600: a 16-sonar SIP takes about 80 ms)."),
+    silent_after: Optional[float] = typer.Option(None, "--fault-silent-after", min=0.0,
+                                                 help="Test fault: stop sending SIPs this many s after OPEN."),
+    garbage_every: Optional[int] = typer.Option(None, "--fault-garbage-every", min=1,
+                                                help="Test fault: garbage and a bad-checksum copy before every N-th SIP."),
+    drop_after: Optional[float] = typer.Option(None, "--fault-drop-after", min=0.0,
+                                               help="Test fault: break the link this many s after OPEN."),
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Stop after this many seconds."),
 ) -> None:
     """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
@@ -38,7 +44,7 @@ def emulate(
     """
     import threading
 
-    from difnav_cli.robot.emulator import build_emulator, parse_listen
+    from difnav_cli.robot.emulator import Faults, build_emulator, parse_listen
 
     log_fh = None
     with cli_errors():
@@ -56,7 +62,8 @@ def emulate(
 
                 raise DifnavError(f"cannot write command log '{log_commands}': {e.strerror}", exit_code=2) from None
         server = build_emulator(world=w, seed=seed, transport="pty" if pty else "tcp", host=host, port=port,
-                                sonar_per_sip=sonar_per_sip, log_file=log_fh, baud=baud)
+                                sonar_per_sip=sonar_per_sip, log_file=log_fh, baud=baud,
+                                faults=Faults(silent_after, garbage_every, drop_after))
 
     def _terminate(signum, frame):  # SIGTERM ends the emulator like Ctrl-C
         raise KeyboardInterrupt

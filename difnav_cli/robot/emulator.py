@@ -89,6 +89,23 @@ class CommandRecord:
 
 DEFAULT_ID = p2os.RobotId("difnav-emulator", "Pioneer", "p2dx")
 
+#: Noise sent by ``Faults.garbage_every``: stray bytes, a false header start, then a corrupt packet.
+GARBAGE = b"\x00\x55\xaa\xfa\x13garbage"
+
+
+@dataclass(frozen=True)
+class Faults:
+    """Scripted faults for client tests (s counted from OPEN; None = never).
+
+    silent_after: stop sending SIPs (commands are still read and logged); garbage_every: before every
+    N-th SIP send ``GARBAGE`` and a copy of the SIP with a broken checksum; drop_after: break the link
+    (the server closes the TCP connection or the pty).
+    """
+
+    silent_after: float | None = None
+    garbage_every: int | None = None
+    drop_after: float | None = None
+
 
 class EmulatorCore:
     """The robot's P2OS state machine (no I/O). Times are seconds on the caller's clock."""
@@ -103,6 +120,7 @@ class EmulatorCore:
         period: float = 0.1,
         watchdog: float = 2.0,
         log_file: TextIO | None = None,
+        faults: Faults = Faults(),
     ):
         if not 0 <= sonar_per_sip <= N_SONARS:
             raise ValueError(f"expected sonar_per_sip in 0..{N_SONARS}, but got {sonar_per_sip}")
@@ -117,6 +135,9 @@ class EmulatorCore:
         self.commands: list[CommandRecord] = []
         self.events: list[tuple[float, str]] = []
         self.silent = False          # fault injection: keep reading, send no SIPs
+        self.faults = faults
+        self.drop_requested = False  # set by Faults.drop_after; the server breaks the link
+        self._open_t = 0.0
         self.sips_sent = 0
         self._reset_link()
         self._origin = body.pose
@@ -228,6 +249,7 @@ class EmulatorCore:
             self.motors_enabled = False
             self.v_cmd = self.w_cmd = 0.0
             self._next_sip = now + self.period
+            self._open_t = now
             self._event(now, "opened")
             return b""
         # Out of sequence: start the handshake over.
@@ -253,10 +275,24 @@ class EmulatorCore:
         self._next_sip += self.period
         if now - self._next_sip > self.period:
             self._next_sip = now + self.period
+        f = self.faults
+        since = now - self._open_t
+        if f.drop_after is not None and since >= f.drop_after and not self.drop_requested:
+            self.drop_requested = True
+            self._event(now, "fault: dropping the link")
+            return b""
+        if f.silent_after is not None and since >= f.silent_after and not self.silent:
+            self.silent = True
+            self._event(now, "fault: going silent")
         if self.silent:
             return b""
         self.sips_sent += 1
-        return p2os.encode_sip(self.make_sip(v, w))
+        sip = p2os.encode_sip(self.make_sip(v, w))
+        if f.garbage_every and self.sips_sent % f.garbage_every == 0:
+            broken = bytearray(sip)
+            broken[-1] ^= 0x5A
+            return GARBAGE + bytes(broken) + sip
+        return sip
 
     def odometry(self) -> Pose:
         """Body pose relative to the last SETO origin (m, rad)."""
@@ -522,6 +558,10 @@ class EmulatorServer:
                         self._write(core.receive(data, now))
                         core.close_requested = False
             self._write(core.tick(self.clock()))
+            if core.drop_requested:
+                core.drop_requested = False
+                with self._lock:
+                    self._drop = True
 
 
 class SimBody:
@@ -602,7 +642,8 @@ def parse_listen(listen: str) -> tuple[str, int]:
 
 def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: str = "127.0.0.1",
                    port: int = 8101, sonar_per_sip: int = N_SONARS, log_file: TextIO | None = None,
-                   body: Body | None = None, baud: int | None = None) -> EmulatorServer:
+                   body: Body | None = None, baud: int | None = None,
+                   faults: Faults = Faults()) -> EmulatorServer:
     """An emulator server (not started): ``body`` if given, else ``SimBody(world)``, else ``FreeBody()``.
 
     Raises ``DifnavError`` (exit 2) when the TCP address cannot be bound.
@@ -611,7 +652,7 @@ def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: s
 
     if body is None:
         body = SimBody(world, seed=seed) if world is not None else FreeBody()
-    core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file)
+    core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file, faults=faults)
     try:
         return EmulatorServer(core, transport=transport, host=host, port=port, baud=baud)
     except OSError as e:
