@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
+from difnav_cli.geometry import wrap_angle
 
 
 @dataclass(frozen=True)
@@ -14,9 +16,35 @@ class PointToPointParams:
     k_w: float = param(1.0, unit="1/s", gt=0.0, doc="bearing gain: alpha' = -k_w alpha")
 
 
+def point_to_point_law(rho: float, alpha: float, v_max: float, k_rho: float, k_w: float) -> tuple[float, float]:
+    """(v m/s, w rad/s) from goal distance ``rho`` (m) and bearing error ``alpha`` (rad, in (-pi, pi]).
+
+    Kinematics toward a fixed goal: rho' = -v cos(alpha), alpha' = v sin(alpha)/rho - w.
+    With v = v_max tanh(k_rho rho) cos(alpha) and w = k_w alpha + v_max (tanh(k_rho rho)/rho) sin(alpha) cos(alpha)
+    the second term cancels v sin(alpha)/rho, so alpha' = -k_w alpha and
+    rho' = -v_max tanh(k_rho rho) cos^2(alpha): V = rho^2/2 + alpha^2/2 has V' <= 0.
+    """
+    # tanh(k rho)/rho -> k_rho as rho -> 0 (the law stays bounded at the goal)
+    t = math.tanh(k_rho * rho)
+    g = t / rho if rho > 1e-9 else k_rho
+    ca = math.cos(alpha)
+    v = v_max * t * ca
+    w = k_w * alpha + v_max * g * math.sin(alpha) * ca
+    return v, w
+
+
 @CONTROLLERS.register("point_to_point")
 class PointToPoint(Controller):
+    """Drive to the goal; needs only pose and goal, so it always has its input."""
+
     Params = PointToPointParams
 
     def propose(self, situation: Situation) -> tuple[float, float]:
-        raise NotImplementedError  # control-core issue
+        pose = situation.pose
+        gx, gy = situation.goal
+        dx = gx - pose.x
+        dy = gy - pose.y
+        rho = math.hypot(dx, dy)
+        alpha = wrap_angle(math.atan2(dy, dx) - pose.theta)
+        p = self.params
+        return point_to_point_law(rho, alpha, self.robot.v_max, p.k_rho, p.k_w)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
@@ -16,9 +17,35 @@ class WallFollowingParams:
     k_d: float = param(2.0, unit="1/m^2", gt=0.0, doc="distance-error gain")
 
 
+def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th: float, k_d: float) -> tuple[float, float]:
+    """(v m/s, w rad/s) from the distance error ``d_err`` = d - d_ref (m), the heading ``th_err``
+    relative to the wall direction (rad, CCW positive) and ``side`` (+1 wall on the left, -1 right).
+
+    Derivation: right-hand wall, d' = v sin(th~); left-hand wall, d' = -v sin(th~), i.e. d' = -side v sin(th~).
+    V = k_d d~^2/2 + th~^2/2, V' = -side k_d d~ v sin(th~) + th~ w. With
+    w = -k_th tanh(th~) + side k_d v d~ sin(th~)/th~ the cross terms cancel: V' = -k_th th~ tanh(th~) <= 0.
+    """
+    v = v_w * math.cos(th_err)
+    s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0  # sinc, inlined: hot path
+    w = -k_th * math.tanh(th_err) + side * k_d * v * d_err * s
+    return v, w
+
+
 @CONTROLLERS.register("wall_following")
 class WallFollowing(Controller):
+    """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w."""
+
     Params = WallFollowingParams
 
     def propose(self, situation: Situation) -> tuple[float, float]:
-        raise NotImplementedError  # control-core issue
+        f = situation.features
+        left, right = f.left_wall, f.right_wall
+        p = self.params
+        if left is not None and (right is None or left.distance <= right.distance):
+            wall, side = left, 1
+        elif right is not None:
+            wall, side = right, -1
+        else:
+            return p.v_w, 0.0
+        # the wall angle is the wall's direction seen from the robot: the heading relative to it is -angle
+        return wall_following_law(wall.distance - p.d_ref, -wall.angle, side, p.v_w, p.k_th, p.k_d)

@@ -1,0 +1,174 @@
+"""One control cycle (SPEC §1): 16 sonar ranges + pose + goal -> a StepRecord with the command.
+
+    ranges -> dropout hold -> features -> supervisor R_i -> controllers (v_i, w_i)
+           -> fusion (DIF) -> velocity and acceleration limits -> command
+
+The cycle is on the robot's 100 ms path, so it works on plain floats and tuples and builds few
+objects: the record keeps the fusion result and the features and derives the rest on access.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple, Protocol, Sequence
+
+from difnav_cli.controllers.base import Controller, Situation
+from difnav_cli.errors import DifnavError
+from difnav_cli.fusion.base import FusionResult, FusionStrategy
+from difnav_cli.geometry import Pose
+from difnav_cli.limits import CommandLimiter
+from difnav_cli.params import RobotParams, SonarParams
+from difnav_cli.sensing.features import Features, extract_features
+from difnav_cli.sensing.sonar import SonarHold
+
+
+class SupervisorLike(Protocol):
+    """What the cycle needs of the fuzzy supervisor (difnav_cli/fuzzy/supervisor.py)."""
+
+    names: tuple[str, ...]
+
+    def covariances(self, d_min: float, side_product: float, side_min: float) -> tuple[float, ...]: ...
+
+
+class StepRecord(NamedTuple):
+    """Everything one control cycle decided (what the live views, run logs and tests read).
+
+    Immutable; a NamedTuple rather than a frozen dataclass because it is built every cycle and
+    costs a quarter as much. Derived views (R_v, R_w, shares, fused) are properties.
+
+    features: the features of the held ring (m); names: controller names, in the order of every
+    per-controller tuple; proposals: (v m/s, w rad/s) per controller; R: unscaled covariances from
+    the supervisor; fusion: the strategy's FusionResult; command: (v, w) after the speed and
+    acceleration limits, (0, 0) once the goal is reached; distance_to_goal (m); goal_reached;
+    scale_v, scale_w: v_max^2 and w_max^2, the factors turning R into R_v and R_w.
+    """
+
+    features: Features
+    names: tuple[str, ...]
+    proposals: tuple[tuple[float, float], ...]
+    R: tuple[float, ...]
+    fusion: FusionResult
+    command: tuple[float, float]
+    distance_to_goal: float
+    goal_reached: bool
+    scale_v: float = 1.0
+    scale_w: float = 1.0
+
+    @property
+    def R_v(self) -> tuple[float, ...]:
+        """Covariances of the v filter (m^2/s^2): R * v_max^2."""
+        s = self.scale_v
+        return tuple([r * s for r in self.R])
+
+    @property
+    def R_w(self) -> tuple[float, ...]:
+        """Covariances of the w filter (rad^2/s^2): R * w_max^2."""
+        s = self.scale_w
+        return tuple([r * s for r in self.R])
+
+    @property
+    def share_v(self) -> tuple[float, ...]:
+        return self.fusion.share_v
+
+    @property
+    def share_w(self) -> tuple[float, ...]:
+        return self.fusion.share_w
+
+    @property
+    def prior_share_v(self) -> float:
+        return self.fusion.prior_share_v
+
+    @property
+    def prior_share_w(self) -> float:
+        return self.fusion.prior_share_w
+
+    @property
+    def fusion_extra(self) -> dict:
+        return self.fusion.extra
+
+    @property
+    def fused(self) -> tuple[float, float]:
+        """The fused (v m/s, w rad/s) before the limits."""
+        return self.fusion.v, self.fusion.w
+
+    def to_log(self) -> dict:
+        """The record as a JSON-ready dict in the run-log format (difnav_cli/runlog.py)."""
+        from difnav_cli.runlog import record_to_log
+
+        return record_to_log(self)
+
+
+class ControlCycle:
+    """The synchronous control cycle: one sonar/odometry update in, one command out.
+
+    supervisor: ``.names`` and ``.covariances(d_min, side_product, side_min)`` (unscaled R, in the
+    order of ``.names``); controllers: (name, Controller) pairs, the order of every record tuple;
+    fusion: a FusionStrategy; robot and sonar parameters (limits, goal tolerance, hold, max range).
+    """
+
+    def __init__(self, supervisor: SupervisorLike, controllers: Sequence[tuple[str, Controller]],
+                 fusion: FusionStrategy, robot: RobotParams, sonar: SonarParams):
+        self.supervisor = supervisor
+        self.names: tuple[str, ...] = tuple(name for name, _ in controllers)
+        self.controllers: tuple[Controller, ...] = tuple(c for _, c in controllers)
+        if len(set(self.names)) != len(self.names):
+            raise DifnavError(f"expected distinct controller names, but got {', '.join(self.names)}", exit_code=1)
+        sup_names = tuple(supervisor.names)
+        missing = [n for n in self.names if n not in sup_names]
+        if missing:
+            raise DifnavError(f"controller '{missing[0]}' has no covariance in the rule base; "
+                              f"the supervisor covers: {', '.join(sup_names) or '(none)'}", exit_code=1)
+        # the supervisor's output order may differ from the controller list: permute once per cycle
+        self._perm = None if sup_names == self.names else tuple(sup_names.index(n) for n in self.names)
+        self.fusion = fusion
+        fusion.names = self.names
+        self.robot = robot
+        self.sonar = sonar
+        self.hold = SonarHold(sonar)
+        self.limiter = CommandLimiter(robot)
+        self._max_range = float(sonar.max_range)
+        self._tol = float(robot.goal_tolerance)
+        self._sv = robot.v_max * robot.v_max
+        self._sw = robot.w_max * robot.w_max
+
+    @classmethod
+    def from_rulebase(cls, rb: Any) -> "ControlCycle":
+        """Build the cycle a rule base describes: Supervisor(rb.fuzzy), rb.controllers, rb.fusion, rb.robot, rb.sonar."""
+        import difnav_cli.controllers  # noqa: F401  (registers the controllers)
+        import difnav_cli.fusion  # noqa: F401  (registers the strategies)
+        from difnav_cli.controllers.base import CONTROLLERS
+        from difnav_cli.fusion.base import FUSIONS
+        from difnav_cli.fuzzy.supervisor import Supervisor
+
+        controllers = [(spec.name, CONTROLLERS.get(spec.type)(spec.params, rb.robot)) for spec in rb.controllers]
+        fusion = FUSIONS.get(rb.fusion.type)(rb.fusion.params, rb.robot)
+        return cls(Supervisor(rb.fuzzy), controllers, fusion, rb.robot, rb.sonar)
+
+    def reset(self) -> None:
+        """Start of a run: empty the sonar hold, return the filter to its prior, previous command 0."""
+        self.hold.reset()
+        self.fusion.reset()
+        self.limiter.reset()
+
+    def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float]) -> StepRecord:
+        """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord."""
+        held = self.hold.update(ranges)
+        f = extract_features(held, self._max_range)
+        R = self.supervisor.covariances(f.d_min, f.side_product, f.side_min)
+        perm = self._perm
+        if perm is not None:
+            R = tuple([float(R[i]) for i in perm])
+        elif type(R) is not tuple:
+            R = tuple(map(float, R))
+        situation = Situation(f, pose, goal)
+        proposals = tuple([c.propose(situation) for c in self.controllers])
+        result = self.fusion.fuse(proposals, R)
+        distance = math.hypot(goal[0] - pose.x, goal[1] - pose.y)
+        reached = distance < self._tol
+        if reached:
+            # at the goal the command is zero: the robot's own deceleration limits bring it to rest
+            command = (0.0, 0.0)
+            self.limiter.reset()
+        else:
+            command = self.limiter.apply(result.v, result.w)
+        return StepRecord(f, self.names, proposals, R, result, command, distance, reached, self._sv, self._sw)
