@@ -262,3 +262,32 @@ def test_load_rulebase_reports_every_error_at_once(tmp_path):
 def test_bad_files_give_one_diagnostic(name):
     diags = lint_file(ROOT / "tests" / "data" / "rules" / name)
     assert len(diags) == 1 and diags[0].severity == "error"
+
+
+# -- robustness: any edit of the file gives diagnostics, never an exception --------------------------
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_LINES = PAPER.splitlines(keepends=True)
+_TOKENS = ["", "x", "-1", ".inf", ".nan", "[]", "{}", "[1, 2]", "~", "true", "'TB'", "TB/TB", "&a", "*a", ":", "- 1"]
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.integers(0, len(_LINES) - 1), st.sampled_from(["delete", "replace_value", "duplicate", "indent"]),
+       st.sampled_from(_TOKENS))
+def test_any_single_line_edit_gives_diagnostics_not_exceptions(tmp_path, i, op, token):
+    lines = list(_LINES)
+    line = lines[i]
+    if op == "delete":
+        del lines[i]
+    elif op == "duplicate":
+        lines.insert(i, line)
+    elif op == "indent":
+        lines[i] = "  " + line
+    elif ":" in line:
+        key, _, _rest = line.partition(":")
+        lines[i] = f"{key}: {token}\n"
+    p = tmp_path / "edited.yaml"
+    p.write_text("".join(lines))
+    diags = lint_file(p)
+    assert all(d.line >= 0 and d.column >= 0 and d.code[0] in "EW" for d in diags)

@@ -213,3 +213,17 @@ def test_unsupported_tag_is_E004_and_nothing_is_constructed():
     r.read_params(r.root, RobotParams, "robot")
     (d,) = r.diagnostics
     assert d.code == "E004" and "tag" in d.message
+
+
+def test_merge_keys_are_refused_clearly():
+    r = reader("base: &b {v_max: 0.2}\nrobot:\n  <<: *b\n")
+    r.mapping(r.mapping(r.root, "", optional=("base", "robot")).get("robot"), "robot", optional=("v_max",))
+    codes = [(d.code, d.line, d.column) for d in r.diagnostics]
+    assert ("E004", 3, 3) in codes and "merge" in r.diagnostics[-1].message
+
+
+def test_reader_from_path(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("v_max: 0.2\n")
+    r = Reader(p)
+    assert r.file == str(p) and r.read_params(r.root, RobotParams, "robot").v_max == 0.2

@@ -7,7 +7,8 @@ the defaults instead), so a loader keeps going and reports every problem of a fi
 
 API (``where`` is the dotted path used in messages, e.g. ``'controllers.corridor.k_th'``)
 ---
-``Reader(doc)`` / ``Reader.from_file(path)``         start from a ``YamlDocument`` (its E002s included)
+``Reader(doc_or_path)`` / ``Reader.from_file(path)``  start from a ``YamlDocument`` (its E002s included)
+    or load a file (``DifnavError`` / ``ConfigError`` for unusable files, see ``yamlnodes``)
 ``r.root``, ``r.file``, ``r.diagnostics``
 ``r.error(node, code, message)`` / ``r.warning(...)`` record a diagnostic at ``node``'s position
 ``r.has_errors``; ``r.raise_if_errors(strict=False)`` (strict: warnings raise too)
@@ -94,7 +95,9 @@ def _in(where: str) -> str:
 class Reader:
     """Collects diagnostics for one YAML document while typed values are read from its nodes."""
 
-    def __init__(self, doc: YamlDocument):
+    def __init__(self, doc: YamlDocument | str | os.PathLike):
+        if not isinstance(doc, YamlDocument):
+            doc = load_yaml(doc)
         self.file = doc.path
         self.root = doc.root
         self.diagnostics: list[Diagnostic] = list(doc.diagnostics)
@@ -132,6 +135,9 @@ class Reader:
         known = list(required) + [k for k in optional if k not in required]
         entries: dict[str, tuple[Node, Node]] = {}
         for knode, vnode in node.value:
+            if isinstance(knode, ScalarNode) and knode.tag == _TAG + "merge":
+                self.error(knode, "E004", f"YAML merge keys ('<<'){_in(where)} are not supported; write the keys out")
+                continue
             if not (isinstance(knode, ScalarNode) and knode.tag in (_TAG + "str", _TAG + "int", _TAG + "float",
                                                                      _TAG + "bool", _TAG + "null")):
                 self.error(knode, "E004", f"expected a plain key{_in(where)}, but got {node_kind(knode)}")
