@@ -17,6 +17,9 @@ Typical use (the run loop)::
     # __exit__ / close(): STOP, VEL 0, RVEL 0, ENABLE 0, CLOSE -- on every exit path
 
 Nothing touches the port before ``open()`` (so a link can be built and inspected offline).
+A link is used from one thread; to stop on SIGTERM, turn the signal into an exception (e.g.
+KeyboardInterrupt) so the ``with`` block's ``close()`` runs -- never write from a signal handler, it could
+split a packet in half.
 """
 
 from __future__ import annotations
