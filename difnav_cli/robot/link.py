@@ -208,6 +208,14 @@ class RobotLink:
         except (serial.SerialException, OSError, ValueError) as e:
             self._ser = None
             raise DifnavError(_describe_open_error(self.port, e), exit_code=2) from None
+        sock = getattr(self._ser, "_socket", None)  # socket://: pyserial leaves Nagle on
+        if sock is not None:
+            try:
+                import socket
+
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except OSError:
+                pass
         try:
             self._fd = self._ser.fileno()
         except Exception:  # rfc2217 and others have no pollable fd: read_state polls instead
