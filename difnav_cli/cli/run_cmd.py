@@ -1,9 +1,115 @@
-"""difnav run: live Pioneer session over serial (live-robot issue)."""
+"""``difnav run``: a live Pioneer session over serial (or MobileSim / ``difnav emulate`` over TCP)."""
 
 from __future__ import annotations
 
+import signal
+from pathlib import Path
+from typing import Optional
+
 import typer
+from rich.console import Console
+from rich.table import Table
+
+from difnav_cli import __version__
+from difnav_cli.cli.common import cli_errors, default_rules_path, err_console
+from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.errors import DifnavError
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's command(s) to the root app."""
+    app.command("run", no_args_is_help=True)(run)
+
+
+def _parse_goal(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(p) for p in text.split(","))
+    except ValueError:
+        raise DifnavError(f"--goal expects X,Y in metres (e.g. 4,0), but got '{text}'") from None
+    return (x, y)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so the link's shutdown runs like on Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001
+    raise _Terminated()
+
+
+def run(
+    robot: str = typer.Option(..., "--robot", help="Serial device (/dev/ttyS0, /dev/ttyUSB0, a pty) or a pyserial URL "
+                              "(socket://127.0.0.1:8101 for MobileSim or `difnav emulate`, rfc2217://host:port)."),
+    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres in the odometry frame (0,0 heading 0 at start)."),
+    baud: int = typer.Option(9600, "--baud", help="Serial baud rate (Pioneer 2 default 9600; ignored for socket://)."),
+    host_baud: Optional[int] = typer.Option(None, "--host-baud", help="Ask the robot to switch to this baud (HOSTBAUD), e.g. 38400."),
+    rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
+    fusion: Optional[str] = typer.Option(None, "--fusion", help="Fusion strategy by name (default: the rule base's, dif)."),
+    log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances at the end."),
+    no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
+    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="End the session after this many seconds."),
+) -> None:
+    """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
+
+    Every exit path (goal, Ctrl-C, SIGTERM, link loss, error) commands zero velocity and closes the robot.
+    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost, 130 interrupted, 1 invalid files, 2 usage/port errors.
+    """
+    from dataclasses import replace
+
+    from difnav_cli.config.rulebase import default_fusion_spec, load_rulebase
+    from difnav_cli.cycle import ControlCycle
+    from difnav_cli.robot.link import RobotLink
+    from difnav_cli.robot.session import EXIT_CODES, run_session
+    from difnav_cli.runlog import RunLogWriter
+
+    console = Console(highlight=False)
+    with cli_errors():
+        g = _parse_goal(goal)
+        rules_path = rules or default_rules_path()
+        rb = load_rulebase(rules_path)
+        if fusion is not None and fusion != rb.fusion.type:
+            rb = replace(rb, fusion=default_fusion_spec(fusion))
+        cycle = ControlCycle.from_rulebase(rb)
+        link = RobotLink(robot, baud, max_range=rb.sonar.max_range, host_baud=host_baud)
+        writer = RunLogWriter(log) if log else None
+    old = signal.signal(signal.SIGTERM, _on_sigterm)
+    steps = []
+    try:
+        if writer:
+            writer.header(difnav=__version__, mode="run", rules=str(rules_path), port=robot, baud=baud,
+                          goal=list(g), fusion=rb.fusion.type, max_time=max_time, controllers=list(cycle.names))
+        with LiveView(console, enabled=not no_live) as view:
+            def on_cycle(rec, t, state):
+                view.update(rec, t, (state.pose.x, state.pose.y, state.pose.theta))
+                if plot is not None:
+                    steps.append((t, state.pose, rec))
+
+            with cli_errors():
+                result = run_session(link=link, cycle=cycle, goal=g, max_time=max_time, log=writer,
+                                     on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
+        console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}"))
+        st = result.stats
+        med, p99 = result.latency_summary()
+        link_table = Table(title="link", header_style="bold")
+        for col in ("SIPs", "commands", "bad checksums", "garbage bytes", "bad SIPs", "latency median", "latency p99"):
+            link_table.add_column(col, justify="right")
+        link_table.add_row(str(st.sips), str(st.commands_sent), str(st.bad_checksums), str(st.garbage_bytes),
+                           str(st.bad_sips), f"{med:.2f} ms", f"{p99:.2f} ms")
+        console.print(link_table)
+        if result.message:
+            err_console.print(f"difnav: {'error' if result.outcome == 'link_lost' else 'note'}: {result.message}")
+        if writer:
+            writer.summary(outcome=result.outcome, message=result.message, indexes=result.indexes.as_dict(),
+                           link=st.__dict__, latency_ms={"median": med, "p99": p99})
+            console.print(f"run log: {log} ({writer.lines} lines)")
+        if plot is not None and steps:
+            with cli_errors():
+                from difnav_cli.plot import plot_run
+
+                plot_run(plot, None, steps, title=f"live session: {result.outcome}")
+                console.print(f"plot: {plot}")
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if writer:
+            writer.close()
+    raise typer.Exit(EXIT_CODES[result.outcome])

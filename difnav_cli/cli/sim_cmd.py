@@ -50,7 +50,7 @@ def sim(
     try:
         if writer:
             writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
-                          ideal_sonar=ideal_sonar, fusion=simulation.cycle.fusion_name, period=simulation.period,
+                          ideal_sonar=ideal_sonar, fusion=fusion or rb.fusion.type, period=simulation.period,
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
                           max_time=simulation.max_time, controllers=list(simulation.cycle.names))
         wall0 = time.monotonic()

@@ -1,0 +1,110 @@
+"""A live session: each SIP drives one control cycle; every exit path leaves the robot commanded to zero.
+
+The same ``ControlCycle`` as the simulator. Safety rules (issue 5): no SIP for ``stale_after`` s ->
+command zero and warn; no SIP for ``lost_after`` s -> end with outcome ``link_lost`` (exit 5); a wheel
+stall -> stop and end with outcome ``stall``. The link's ``close()`` (STOP, VEL 0, RVEL 0, ENABLE 0,
+CLOSE) runs on every path out of the ``with`` block, Ctrl-C and SIGTERM included.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from difnav_cli.cycle import ControlCycle
+from difnav_cli.robot.link import LinkError, LinkStats, RobotLink, RobotState
+from difnav_cli.runlog import RunLogWriter, record_to_log
+from difnav_cli.sim.indexes import IndexAccumulator, Indexes
+
+#: Outcomes of a live session and the CLI exit code of each.
+EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "interrupted": 130}
+
+
+@dataclass
+class SessionResult:
+    outcome: str
+    indexes: Indexes
+    stats: LinkStats | None
+    latencies_ms: list[float] = field(default_factory=list)
+    message: str = ""
+    robot: str = ""
+
+    def latency_summary(self) -> tuple[float, float]:
+        """(median, 99th percentile) of SIP-read -> command-written latency, ms."""
+        if not self.latencies_ms:
+            return (float("nan"), float("nan"))
+        xs = sorted(self.latencies_ms)
+        return (xs[len(xs) // 2], xs[min(len(xs) - 1, int(round(0.99 * (len(xs) - 1))))])
+
+
+def run_session(
+    *,
+    link: RobotLink,
+    cycle: ControlCycle,
+    goal: tuple[float, float],
+    max_time: float | None = None,
+    log: RunLogWriter | None = None,
+    stale_after: float = 0.5,
+    lost_after: float = 2.0,
+    on_cycle: Callable[[object, float, RobotState], None] | None = None,
+    on_warning: Callable[[str], None] | None = None,
+) -> SessionResult:
+    """Drive the robot behind ``link`` (not yet opened) to ``goal`` (m, odometry frame)."""
+    acc = IndexAccumulator()
+    latencies: list[float] = []
+    outcome, message = "interrupted", ""
+    t0 = None
+    warned_stale = False
+    cycle.reset()
+    try:
+        with link:
+            t_open = time.monotonic()
+            while True:
+                try:
+                    state = link.read_state(0.1, lost_after=lost_after)
+                except LinkError as exc:
+                    outcome, message = "link_lost", str(exc)
+                    break
+                if state is None:
+                    if link.silence > stale_after and not warned_stale:
+                        link.send_velocity(0.0, 0.0)
+                        warned_stale = True
+                        if on_warning:
+                            on_warning(f"no SIP for {link.silence:.1f} s: commanding zero velocity")
+                    if max_time is not None and time.monotonic() - t_open >= max_time:
+                        outcome = "timeout"
+                        break
+                    continue
+                warned_stale = False
+                if t0 is None:
+                    t0 = state.t
+                t = state.t - t0
+                rec = cycle.step(state.ranges, state.pose, goal)
+                if state.stalled:
+                    link.send_velocity(0.0, 0.0)
+                    outcome = "stall"
+                    message = f"wheel stall (left {state.left_stalled}, right {state.right_stalled}) at t = {t:.1f} s"
+                elif rec.goal_reached:
+                    link.send_velocity(0.0, 0.0)
+                    outcome = "goal"
+                else:
+                    link.send_velocity(rec.command[0], rec.command[1])
+                latencies.append((link.clock() - state.t) * 1000.0)
+                acc.add(t, state.pose.x, state.pose.y, state.pose.theta, state.ranges)
+                if log is not None:
+                    log.step({"t": round(t, 4), "pose": [state.pose.x, state.pose.y, state.pose.theta],
+                              "sonar": list(state.ranges), "sonar_age": list(state.ages), "seq": state.seq,
+                              "stalled": state.stalled, **record_to_log(rec)})
+                if on_cycle:
+                    on_cycle(rec, t, state)
+                if outcome in ("stall", "goal"):
+                    break
+                if max_time is not None and t >= max_time:
+                    outcome = "timeout"
+                    break
+    except KeyboardInterrupt:
+        outcome = "interrupted"
+    ident = link.robot_id
+    robot = f"{ident.name} ({ident.robot_class} {ident.subclass})" if ident else ""
+    return SessionResult(outcome, acc.result(), link.stats, latencies, message, robot)
