@@ -222,3 +222,25 @@ def test_obstacle_avoidance_goal_bias_and_stop():
     assert v == 0.0  # d_min 0.2 < d_stop
     v, w = oa.propose(situation(open_features(r, d_min=1.0), goal=(0.0, 10.0)))
     assert v == pytest.approx(0.3 * 0.2)  # cos 90 deg = 0 -> the 0.2 floor
+
+
+@SETTINGS
+@given(x=st.floats(-1.0, 1.0), th=st.floats(-1.2, 1.2), d=st.floats(0.2, 3.0), side=st.sampled_from([1, -1]),
+       gx=st.floats(-5, 5), gy=st.floats(-5, 5), theta=st.floats(-3.1, 3.1))
+def test_propose_agrees_with_the_documented_laws(x, th, d, side, gx, gy, theta):
+    from difnav_cli.controllers.corridor import corridor_law
+    from difnav_cli.controllers.point_to_point import point_to_point_law
+    from difnav_cli.controllers.wall_following import wall_following_law
+
+    # corridor: walls placed so that x~ = x and th~ = th
+    f = open_features(left=WallEstimate(1.5 - x, -th), right=WallEstimate(1.5 + x, -th))
+    assert make("corridor").propose(situation(f)) == pytest.approx(corridor_law(x, th, 0.3, 1.0, 2.0))
+    wall = WallEstimate(d, -th)
+    f = open_features(left=wall) if side == 1 else open_features(right=wall)
+    assert make("wall_following").propose(situation(f)) == pytest.approx(
+        wall_following_law(d - 1.5, th, side, 0.25, 1.0, 2.0))
+    pose = Pose(0.0, 0.0, theta)
+    rho = math.hypot(gx, gy)
+    alpha = math.atan2(math.sin(math.atan2(gy, gx) - theta), math.cos(math.atan2(gy, gx) - theta))
+    assert make("point_to_point").propose(situation(pose=pose, goal=(gx, gy))) == pytest.approx(
+        point_to_point_law(rho, alpha, 0.3, 3.0, 1.0), abs=1e-12)

@@ -62,4 +62,7 @@ class Corridor(Controller):
             th_err = -(left if left is not None else right).angle
         else:
             return p.v_c, 0.0
-        return corridor_law(x_err, th_err, p.v_c, p.k_th, p.k_x)
+        # corridor_law, inlined (hot path; tests check the two agree)
+        v = p.v_c * math.cos(th_err)
+        s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0
+        return v, -p.k_th * math.tanh(th_err) - p.k_x * v * x_err * s

@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
-from difnav_cli.geometry import wrap_angle
 from difnav_cli.sensing.sonar import FRONT, SONAR_POSES
+
+_TAU = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ class ObstacleAvoidance(Controller):
         p = self.params
         pose = situation.pose
         gx, gy = situation.goal
-        bearing = wrap_angle(math.atan2(gy - pose.y, gx - pose.x) - pose.theta)
+        bearing = math.remainder(math.atan2(gy - pose.y, gx - pose.x) - pose.theta, _TAU)  # [-pi, pi]
         ranges = situation.features.ranges
         cap, bias = p.range_cap, p.goal_bias
         best = -math.inf

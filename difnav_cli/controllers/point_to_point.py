@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
-from difnav_cli.geometry import wrap_angle
+
+_TAU = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,11 @@ class PointToPoint(Controller):
         dx = gx - pose.x
         dy = gy - pose.y
         rho = math.hypot(dx, dy)
-        alpha = wrap_angle(math.atan2(dy, dx) - pose.theta)
+        alpha = math.remainder(math.atan2(dy, dx) - pose.theta, _TAU)  # wrapped to [-pi, pi]
         p = self.params
-        return point_to_point_law(rho, alpha, self.robot.v_max, p.k_rho, p.k_w)
+        # point_to_point_law, inlined (hot path; tests check the two agree)
+        t = math.tanh(p.k_rho * rho)
+        g = t / rho if rho > 1e-9 else p.k_rho
+        ca = math.cos(alpha)
+        v_max = self.robot.v_max
+        return v_max * t * ca, p.k_w * alpha + v_max * g * math.sin(alpha) * ca

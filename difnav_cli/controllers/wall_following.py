@@ -48,4 +48,8 @@ class WallFollowing(Controller):
         else:
             return p.v_w, 0.0
         # the wall angle is the wall's direction seen from the robot: the heading relative to it is -angle
-        return wall_following_law(wall.distance - p.d_ref, -wall.angle, side, p.v_w, p.k_th, p.k_d)
+        th_err = -wall.angle
+        # wall_following_law, inlined (hot path; tests check the two agree)
+        v = p.v_w * math.cos(th_err)
+        s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0
+        return v, -p.k_th * math.tanh(th_err) + side * p.k_d * v * (wall.distance - p.d_ref) * s

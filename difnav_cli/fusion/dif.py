@@ -131,8 +131,6 @@ class DIF(FusionStrategy):
         n = len(R)
         if len(proposals) != n:
             raise ValueError(f"expected one proposal per covariance ({n}), but got {len(proposals)}")
-        if not (min(R) > 0.0 and max(R) < math.inf):  # also false for a leading NaN; others make u* NaN
-            raise ValueError(f"expected covariances > 0 and finite, but got {tuple(R)!r}")
         if len(self.nodes) != n:
             self._build_nodes(n)
         sv, sw = self.scale_v, self.scale_w
@@ -145,7 +143,10 @@ class DIF(FusionStrategy):
         y_v, Y_v, y_w, Y_w = yp_v, Yp_v, yp_w, Yp_w
         dv = []
         dw = []
+        inf = math.inf
         for node, (z_v, z_w), r in zip(self.nodes, proposals, R):
+            if not 0.0 < r < inf:  # also false for NaN
+                raise ValueError(f"expected covariances > 0 and finite, but got {tuple(R)!r}")
             yi_v, Yi_v, yi_w, Yi_w = node.update(yp_v, Yp_v, yp_w, Yp_w, z_v, z_w, r * sv, r * sw)
             # global assimilation: each local filter adds its information beyond the common prediction
             y_v += yi_v - yp_v

@@ -64,8 +64,10 @@ class SonarHold:
         if len(ranges) != N_SONARS:
             raise ValueError(f"expected {N_SONARS} sonar ranges, but got {len(ranges)}")
         m = self.max_range
-        # NaN compares false and so becomes max_range; float() drops numpy scalars (slow arithmetic)
-        clamped = [r if r < m else m for r in map(float, ranges)]
+        if type(ranges[0]) is not float:  # numpy scalars (slow arithmetic downstream) or ints: to float
+            ranges = [float(r) for r in ranges]
+        # NaN compares false and so becomes max_range
+        clamped = [r if r < m else m for r in ranges]
         hist = self._history
         hist.append(clamped)
         if len(hist) > self.hold:
