@@ -60,49 +60,50 @@ def run_session(
     try:
         with link:
             t_open = time.monotonic()
-            while True:
-                try:
+            # A failed write (the peer vanished between a SIP and our command) is the same outcome as a
+            # failed read: the session ends as link_lost with its result, it does not raise.
+            try:
+                while True:
                     state = link.read_state(0.1, lost_after=lost_after)
-                except LinkError as exc:
-                    outcome, message = "link_lost", str(exc)
-                    break
-                if state is None:
-                    if link.silence > stale_after and not warned_stale:
+                    if state is None:
+                        if link.silence > stale_after and not warned_stale:
+                            link.send_velocity(0.0, 0.0)
+                            warned_stale = True
+                            if on_warning:
+                                on_warning(f"no SIP for {link.silence:.1f} s: commanding zero velocity")
+                        if max_time is not None and time.monotonic() - t_open >= max_time:
+                            outcome = "timeout"
+                            break
+                        continue
+                    warned_stale = False
+                    if t0 is None:
+                        t0 = state.t
+                    t = state.t - t0
+                    rec = cycle.step(state.ranges, state.pose, goal)
+                    if state.stalled:
                         link.send_velocity(0.0, 0.0)
-                        warned_stale = True
-                        if on_warning:
-                            on_warning(f"no SIP for {link.silence:.1f} s: commanding zero velocity")
-                    if max_time is not None and time.monotonic() - t_open >= max_time:
+                        outcome = "stall"
+                        message = f"wheel stall (left {state.left_stalled}, right {state.right_stalled}) at t = {t:.1f} s"
+                    elif rec.goal_reached:
+                        link.send_velocity(0.0, 0.0)
+                        outcome = "goal"
+                    else:
+                        link.send_velocity(rec.command[0], rec.command[1])
+                    latencies.append((link.clock() - state.t) * 1000.0)
+                    acc.add(t, state.pose.x, state.pose.y, state.pose.theta, state.ranges)
+                    if log is not None:
+                        log.step({"t": round(t, 4), "pose": [state.pose.x, state.pose.y, state.pose.theta],
+                                  "sonar": list(state.ranges), "sonar_age": list(state.ages), "seq": state.seq,
+                                  "stalled": state.stalled, **record_to_log(rec)})
+                    if on_cycle:
+                        on_cycle(rec, t, state)
+                    if outcome in ("stall", "goal"):
+                        break
+                    if max_time is not None and t >= max_time:
                         outcome = "timeout"
                         break
-                    continue
-                warned_stale = False
-                if t0 is None:
-                    t0 = state.t
-                t = state.t - t0
-                rec = cycle.step(state.ranges, state.pose, goal)
-                if state.stalled:
-                    link.send_velocity(0.0, 0.0)
-                    outcome = "stall"
-                    message = f"wheel stall (left {state.left_stalled}, right {state.right_stalled}) at t = {t:.1f} s"
-                elif rec.goal_reached:
-                    link.send_velocity(0.0, 0.0)
-                    outcome = "goal"
-                else:
-                    link.send_velocity(rec.command[0], rec.command[1])
-                latencies.append((link.clock() - state.t) * 1000.0)
-                acc.add(t, state.pose.x, state.pose.y, state.pose.theta, state.ranges)
-                if log is not None:
-                    log.step({"t": round(t, 4), "pose": [state.pose.x, state.pose.y, state.pose.theta],
-                              "sonar": list(state.ranges), "sonar_age": list(state.ages), "seq": state.seq,
-                              "stalled": state.stalled, **record_to_log(rec)})
-                if on_cycle:
-                    on_cycle(rec, t, state)
-                if outcome in ("stall", "goal"):
-                    break
-                if max_time is not None and t >= max_time:
-                    outcome = "timeout"
-                    break
+            except LinkError as exc:
+                outcome, message = "link_lost", str(exc)
     except KeyboardInterrupt:
         outcome = "interrupted"
     ident = link.robot_id
