@@ -1,19 +1,15 @@
 """Fast ray casting on an occupancy grid: a per-cell, per-angle table of first hits (CDDT idea).
 
-Built once per grid (and cached on it): for every cell and each of ``n_bins`` ray directions, the
-offset (dx, dy) in cells to the first occupied cell along the ray. A query is then a table look-up
-plus an exact plane intersection: the hit cell's surface normal n (from ``grid.normals``) defines the
-obstacle face, and the ray p + t u meets it at
-
-    t = (-sign(n.u) (n . (p - c)) - s) / |n.u|,   s = (|n_x| + |n_y|) res / 2,
-
-with c the hit cell's centre. For a flat wall this is exact from any origin p in the cell, so the
-readings do not jump by a cell as the robot moves. |n.u| is also the cosine of the incidence angle
-used for specular reflection.
+Built once per grid (and cached): for every cell and each of ``n_bins`` ray directions, the range
+from the cell's corner to the face of the first occupied cell, which face (x or y) it enters, and
+that cell's smoothed surface orientation. A query is a table look-up plus a linear sub-cell
+correction that is exact for a flat face, so ranges do not jump by a cell as the robot moves.
 
 How the table is built in O(cells) per angle: for a direction within 45 deg of +x, every cell lies on
 exactly one discrete line {(c, L + round(m c))} (m = slope); along each line the next occupied cell is
-a reversed running minimum. Other directions reuse this by flipping / transposing the grid.
+a reversed running minimum (and, for the opposite direction, the previous one a running maximum).
+Other directions reuse this by flipping / transposing the grid. A discrete line is up to half a cell
+off the true ray, so a ray grazing an obstacle's edge may hit or miss it; flat faces are exact.
 """
 
 from __future__ import annotations
@@ -79,26 +75,32 @@ def _line_offsets(occ: np.ndarray, phi: float, cap: int):
     return out[0], out[1]
 
 
-#: Surface orientations the table distinguishes (normal angle modulo pi, in steps of pi / N_NORMALS).
-N_NORMALS = 16
+#: Low bits of a table code: the hit face (bit 3: 0 = a face normal to x, 1 = normal to y) and the
+#: surface orientation for specular reflection (bits 0-2: normal angle ks pi / N_SMOOTH, modulo pi).
+N_SMOOTH = 8
+N_NORMALS = 2 * N_SMOOTH  # distinct low-bit values (the gains table's second index)
 #: Range quantum of the table (m) and the bias that keeps stored corner distances non-negative (m).
 RANGE_Q = 0.002
 RANGE_BIAS = 0.5
 #: Largest stored range code (12 bits); this code also means "no hit".
 CODE_MAX = 4095
 #: Floor on |n.u| in the sub-cell correction, so a grazing ray cannot throw the range far off.
-NU_FLOOR = 0.25
+NU_FLOOR = 0.1
 
 
 class RayTable:
     """First-hit table of a grid for ``n_bins`` equally spaced directions (bin b = angle 2 pi b / n_bins).
 
-    ``codes[b * n_cells + cell]`` is a uint16: the top 12 bits hold the range (m) from the cell's
-    lower-left corner along direction b to the hit surface, as (t + RANGE_BIAS) / RANGE_Q, CODE_MAX
-    for no hit; the low 4 bits hold the hit surface's orientation k (normal angle k pi / N_NORMALS).
+    ``codes[b * n_cells + cell]`` is a uint16. Its top 12 bits hold the range (m) from the cell's
+    lower-left corner along direction b to the face of the hit cell the ray enters, as
+    (t + RANGE_BIAS) / RANGE_Q (CODE_MAX: no hit). Bit 3 says which face (x or y) was entered; bits 0-2
+    hold the smoothed surface orientation of the hit cell (``grid.normals``), used for specular
+    reflection only, so a diagonal wall drawn as a staircase still reflects like a diagonal wall.
+
     From another origin p in the cell, t(p) = t(corner) + g . (p - corner) / res with
-    g = -res n / (n . u) (exact for a flat surface). ``decode_t`` and ``decode_k`` turn a code into
-    float range (m, bias included) and k with one gather each.
+    g = -res n / (n . u), n the entered face's normal: exact for a flat face, so readings follow the
+    robot continuously instead of jumping by cells. ``decode_t`` / ``decode_k`` turn a code into the
+    biased float range (m) and its low 4 bits with one gather each.
     """
 
     def __init__(self, grid, n_bins: int = 360, max_range: float = 5.0):
@@ -116,14 +118,19 @@ class RayTable:
         self.max_range = float(max_range)
         cap = min(int(math.ceil(max_range / res)) + 3, int((CODE_MAX * RANGE_Q - RANGE_BIAS) / res))
         self.cap = cap
-        # Quantised normal orientation of each cell.
         nx, ny = grid.normals
         psi = np.mod(np.arctan2(ny, nx), math.pi)
-        kcell = (np.rint(psi / (math.pi / N_NORMALS)).astype(np.int32) % N_NORMALS).ravel()
-        ang = np.arange(N_NORMALS) * (math.pi / N_NORMALS)
-        self.normals = np.stack([np.cos(ang), np.sin(ang)], axis=1)  # (N_NORMALS, 2)
+        kcell = (np.rint(psi / (math.pi / N_SMOOTH)).astype(np.int32) % N_SMOOTH).ravel()
+        ang = np.arange(N_SMOOTH) * (math.pi / N_SMOOTH)
+        self.smooth_normals = np.stack([np.cos(ang), np.sin(ang)], axis=1)  # (N_SMOOTH, 2)
         angles = 2.0 * math.pi * np.arange(self.n_bins) / self.n_bins
         self.dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        # Which faces of each cell have a free neighbour (off-grid counts as free): west, east, south, north.
+        pad = np.pad(occ, 1)
+        self._open_w = ~pad[1:-1, :-2].ravel()
+        self._open_e = ~pad[1:-1, 2:].ravel()
+        self._open_s = ~pad[:-2, 1:-1].ravel()
+        self._open_n = ~pad[2:, 1:-1].ravel()
         codes = np.empty((self.n_bins, self.n_cells), dtype=np.uint16)
         half = self.n_bins // 2
         flat = np.arange(self.n_cells, dtype=np.int32)
@@ -132,6 +139,7 @@ class RayTable:
             for bb, (dx, dy) in ((b, fwd), (b + half, back)):
                 codes[bb] = self._encode(dx.ravel(), dy.ravel(), flat, kcell, bb)
         self.codes = codes.ravel()
+        del self._open_w, self._open_e, self._open_s, self._open_n
         code = np.arange(1 << 16)
         tq = code >> 4
         self.decode_t = np.where(tq >= CODE_MAX, np.inf, tq * RANGE_Q)  # biased range (m)
@@ -145,30 +153,44 @@ class RayTable:
         hit = flat + dxs
         hit += dys * self.width
         np.clip(hit, 0, self.n_cells - 1, out=hit)
-        k = kcell[hit]
-        # Plane through the hit cell's face, met from the origin cell's corner q = (-dx-1/2, -dy-1/2):
-        #   t = (-sign(n.u) n.q - s) / |n.u| = -(Ax[k] dx + Ay[k] dy) + D[k]   (cells)
-        ux, uy = self.dirs[b]
-        nx, ny = self.normals[:, 0], self.normals[:, 1]
-        nu = nx * ux + ny * uy
-        f = -np.sign(nu) / np.maximum(np.abs(nu), 1e-3)
-        Ax, Ay = (f * nx).astype(np.float32), (f * ny).astype(np.float32)
-        s_k = 0.5 * (np.abs(nx) + np.abs(ny))
-        D = (-0.5 * (Ax + Ay) - s_k / np.maximum(np.abs(nu), 1e-3)).astype(np.float32)
+        ks = kcell[hit]
+        ux, uy = (float(v) for v in self.dirs[b])
         fdx = dxs.astype(np.float32)
         fdy = dys.astype(np.float32)
-        t = D[k] - Ax[k] * fdx - Ay[k] * fdy
-        # The plane is the hit cell's face; keep within 3 cells of that cell's centre so a bad normal
-        # (corner, isolated cell, grazing ray) cannot throw the range far off.
+        # Slab entry of the ray from the origin cell's corner (0, 0) into the hit cell, which spans
+        # [dx, dx + 1] x [dy, dy + 1] (cells): the later of the two near-face crossings.
+        big = np.float32(1e9)
+        if abs(ux) > 1e-12:
+            tx = (fdx + (0.0 if ux > 0 else 1.0)) * np.float32(1.0 / ux)
+        else:
+            tx = np.full(fdx.shape, -big, dtype=np.float32)
+        if abs(uy) > 1e-12:
+            ty = (fdy + (0.0 if uy > 0 else 1.0)) * np.float32(1.0 / uy)
+        else:
+            ty = np.full(fdy.shape, -big, dtype=np.float32)
+        # Only a face with a free cell in front of it can be entered: a discrete line that lands one
+        # cell off inside a wall must not report the wall's internal face.
+        ex_x = self._open_w if ux > 0 else self._open_e
+        ex_y = self._open_s if uy > 0 else self._open_n
+        ox_, oy_ = ex_x[hit], ex_y[hit]
+        face_y = np.where(ox_ == oy_, ty > tx, oy_)
+        t = np.where(face_y, ty, tx)
+        # The discrete line may have found a cell of the same face a few cells from where this ray
+        # meets the face (more so at grazing incidence): allow 1 + 1.5 / |n.u| cells (at most 8)
+        # around the hit cell's centre, and no more.
+        lim_x = min(1.0 + 1.5 / max(abs(ux), 1e-3), 8.0)
+        lim_y = min(1.0 + 1.5 / max(abs(uy), 1e-3), 8.0)
+        lim = np.where(face_y, np.float32(lim_y), np.float32(lim_x))
         t_centre = np.float32(ux) * (fdx + 0.5) + np.float32(uy) * (fdy + 0.5)
-        np.clip(t, t_centre - 3.0, t_centre + 3.0, out=t)
+        np.clip(t, t_centre - lim, t_centre + lim, out=t)
         t *= np.float32(self.resolution / RANGE_Q)
         t += np.float32(RANGE_BIAS / RANGE_Q)
         np.clip(t, 0, CODE_MAX - 1, out=t)
         tq = np.rint(t).astype(np.uint16)
         tq[nohit] = CODE_MAX
         tq <<= 4
-        tq |= k.astype(np.uint16)
+        tq |= ks.astype(np.uint16)
+        tq |= face_y.astype(np.uint16) << 3
         return tq
 
     @property
@@ -176,21 +198,26 @@ class RayTable:
         return int(self.codes.nbytes + self.decode_t.nbytes + self.decode_k.nbytes)
 
     def gains(self, cos_specular: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per (bin, orientation) correction gains, flat index b * N_NORMALS + k: (g_x, g_y, extra).
+        """Per (bin, low bits) correction gains, flat index b * N_NORMALS + k: (g_x, g_y, extra).
 
-        g = -res n / (n . u) with |n . u| floored at NU_FLOOR; extra = -RANGE_BIAS, or +inf where the
-        incidence is beyond the specular limit (|n . u| < cos_specular): that ray gets no echo.
+        g = -res n / (n . u) for the entered face's normal n, |n . u| floored at NU_FLOOR;
+        extra = -RANGE_BIAS, or +inf where the smoothed surface orientation meets the ray beyond the
+        specular limit (|n_s . u| < cos_specular): that ray gets no echo.
         """
-        n = self.normals[None, :, :]
-        u = self.dirs[:, None, :]
-        nu = (n * u).sum(axis=2)  # (n_bins, N_NORMALS)
-        a = np.maximum(np.abs(nu), NU_FLOOR)
-        g = -self.resolution * n * (np.sign(nu) / a)[:, :, None]
-        g = np.where(np.abs(nu)[:, :, None] < 1e-12, 0.0, g)
-        extra = np.full(nu.shape, -RANGE_BIAS)
+        ux, uy = self.dirs[:, 0:1], self.dirs[:, 1:2]  # (n_bins, 1)
+        k = np.arange(N_NORMALS)[None, :]
+        face_y = (k >> 3) == 1
+        nu = np.where(face_y, uy, ux)  # n = (1, 0) or (0, 1)
+        a = np.sign(nu) * np.maximum(np.abs(nu), NU_FLOOR)
+        a = np.where(a == 0, NU_FLOOR, a)
+        gx = np.where(face_y, 0.0, -self.resolution / a)
+        gy = np.where(face_y, -self.resolution / a, 0.0)
+        extra = np.full(gx.shape, -RANGE_BIAS)
         if cos_specular is not None:
-            extra = np.where(np.abs(nu) < cos_specular, np.inf, extra)
-        return g[..., 0].ravel(), g[..., 1].ravel(), extra.ravel()
+            sn = self.smooth_normals[k & (N_SMOOTH - 1)]  # (1, 16, 2)
+            cos_inc = np.abs(sn[..., 0] * ux + sn[..., 1] * uy)
+            extra = np.where(cos_inc < cos_specular, np.inf, extra)
+        return gx.ravel(), gy.ravel(), extra.ravel()
 
     def cast(self, ox, oy, bins, cos_specular: float | None = None) -> np.ndarray:
         """Ranges (m, inf = no hit or specular loss) of rays from (ox, oy) in direction ``bins``.
@@ -209,10 +236,9 @@ class RayTable:
         return np.maximum(t, 0.0)
 
     def incidence_cos(self, bins, code) -> np.ndarray:
-        """|n . u| of the hit surface for table codes ``code`` in direction ``bins``."""
-        k = self.decode_k[code]
+        """|n_s . u| of the hit surface's smoothed orientation for table codes ``code`` in ``bins``."""
+        n = self.smooth_normals[self.decode_k[code] & (N_SMOOTH - 1)]
         u = self.dirs[bins]
-        n = self.normals[k]
         return np.abs((n * u).sum(axis=-1))
 
 

@@ -16,6 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from difnav_cli.config.fields import param
+
+try:  # the clip ufunc itself: np.clip's Python wrapper costs more than the clipping of 16 values
+    from numpy._core.umath import clip as _clip
+except ImportError:  # numpy < 2
+    from numpy.core.umath import clip as _clip
 from difnav_cli.geometry import Pose
 from difnav_cli.params import SonarParams
 from difnav_cli.sensing.sonar import SONAR_POSES
@@ -153,11 +158,10 @@ class SonarModel:
 
     def read(self, pose: Pose) -> np.ndarray:
         """The 16 readings (m) at ``pose``, in sonar order, within [min_range, max_range]."""
-        r = self.rays(pose).min(axis=0)
+        r = np.minimum.reduce(self.rays(pose), axis=0)
         if not self.ideal:
             r += self._noise_row()
-        np.maximum(r, self._lo, out=r)
-        return np.minimum(r, self._hi, out=r)
+        return _clip(r, self._lo, self._hi, out=r)
 
     def read_many(self, poses: np.ndarray) -> np.ndarray:
         """Readings for many poses at once (vectorised): poses (N, 3) [x, y, theta] -> (N, 16), m.

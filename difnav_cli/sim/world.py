@@ -235,6 +235,7 @@ def _ascii_map(r: Reader, node) -> list[tuple[float, float, float, float]]:
     rows = text.rstrip("\n").split("\n")
     line0, col0 = node_position(rows_node)
     block = rows_node.style in ("|", ">")
+    indent = _block_indent(rows_node) if block else col0 - 1
     out = []
     n = len(rows)
     for k, row in enumerate(rows):
@@ -251,12 +252,25 @@ def _ascii_map(r: Reader, node) -> list[tuple[float, float, float, float]]:
                 continue
             if ch not in ". ":
                 line = line0 + 1 + k if block else line0
-                r.diagnostics.append(Diagnostic(r.file, line, (col0 if not block else 1) + j, "error", "E201",
+                r.diagnostics.append(Diagnostic(r.file, line, indent + 1 + j, "error", "E201",
                                                 f"'map.rows': expected '#' (obstacle) or '.' (free), but got {ch!r}"))
             j += 1
     if not out:
         r.warning(rows_node, "W204", "'map.rows': the map has no obstacle cell ('#')")
     return out
+
+
+def _block_indent(node) -> int:
+    """Indentation (characters) of a block scalar's first content line, from the YAML buffer."""
+    mark = node.start_mark
+    buf = getattr(mark, "buffer", None)
+    if not buf:
+        return 0
+    start = buf.find("\n", mark.pointer)
+    if start < 0:
+        return 0
+    line = buf[start + 1:buf.find("\n", start + 1)]
+    return len(line) - len(line.lstrip(" "))
 
 
 def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], float | None]:
