@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import signal
 from pathlib import Path
 from typing import Optional
@@ -24,7 +25,10 @@ def _parse_goal(text: str) -> tuple[float, float]:
     try:
         x, y = (float(p) for p in text.split(","))
     except ValueError:
-        raise DifnavError(f"--goal expects X,Y in metres (e.g. 4,0), but got '{text}'") from None
+        x = y = math.nan
+    # float() accepts 'nan' and 'inf': a goal there would drive the robot on a NaN or unbounded command.
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise DifnavError(f"--goal expects X,Y in metres (e.g. 4,0), but got '{text}'")
     return (x, y)
 
 
@@ -80,7 +84,11 @@ def run(
                           goal=list(g), fusion=rb.fusion.type, max_time=max_time, controllers=list(cycle.names))
         with LiveView(console, enabled=not no_live) as view:
             def on_cycle(rec, t, state):
-                view.update(rec, t, (state.pose.x, state.pose.y, state.pose.theta))
+                # Skipped bytes shown live too (issue 5), after the command went out: no added latency.
+                st = link.stats
+                view.update(rec, t, (state.pose.x, state.pose.y, state.pose.theta),
+                            status=f"link: {st.sips} SIPs, {st.bad_checksums} bad checksums, "
+                                   f"{st.garbage_bytes} garbage bytes")
                 if plot is not None:
                     steps.append((t, state.pose, rec))
 
