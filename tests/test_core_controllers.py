@@ -200,8 +200,11 @@ def test_obstacle_avoidance_free_space_by_hand():
     assert v == pytest.approx(0.3 * math.cos(math.radians(10)))
 
 
-def test_obstacle_avoidance_blocked_front_by_hand():
-    oa = make("obstacle_avoidance")
+LITERAL = {"widen": 0, "slow_on": "d_min"}  # SPEC §6's law as written
+
+
+def test_obstacle_avoidance_blocked_front_by_hand_literal():
+    oa = make("obstacle_avoidance", **LITERAL)
     r = [MAX] * 16
     for i in (2, 3, 4, 5):
         r[i] = 0.4
@@ -213,15 +216,45 @@ def test_obstacle_avoidance_blocked_front_by_hand():
     assert v == pytest.approx(0.3 * (0.15 / 0.35) * math.cos(math.radians(50)))
 
 
+def test_obstacle_avoidance_blocked_front_by_hand_widened():
+    oa = make("obstacle_avoidance")  # widen 1, slow on the chosen direction
+    r = [MAX] * 16
+    for i in (2, 3, 4, 5):
+        r[i] = 0.4
+    r[1] = 1.5
+    f = extract_features(r, MAX)
+    # widened ranges (least of each and its neighbours), sonars 0..7: 1.5, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 5
+    # scores: s0 1.5 - 0.5(pi/2) = 0.715; s7 2 - 0.5(pi/2) = 1.215 (best); s1..s6 <= 0.4
+    v, w = oa.propose(situation(f, goal=(10.0, 0.0)))
+    assert w == pytest.approx(-math.pi / 2)
+    assert v == pytest.approx(0.3 * 1.0 * 0.2)  # direction clear (5 m): full factor; cos 90 deg -> 0.2 floor
+    # a narrow gap (one free beam between blocked ones) is not a way through once widened
+    r = [0.5] * 16
+    r[3] = MAX
+    v, w = oa.propose(situation(extract_features(r, MAX), goal=(10.0, 0.0)))
+    # all widened ranges are 0.5: the goal bias alone decides, +-10 deg tie -> sonar 3; speed from 0.5 m
+    assert w == pytest.approx(math.radians(10))
+    assert v == pytest.approx(0.3 * (0.25 / 0.35) * math.cos(math.radians(10)))
+
+
 def test_obstacle_avoidance_goal_bias_and_stop():
-    oa = make("obstacle_avoidance")
     r = [1.0] * 16
     # goal 90 deg to the left: sonar 0 (+90 deg) scores 1.0, every other lower
-    v, w = oa.propose(situation(open_features(r, d_min=0.2), goal=(0.0, 10.0)))
+    literal = make("obstacle_avoidance", **LITERAL)
+    v, w = literal.propose(situation(open_features(r, d_min=0.2), goal=(0.0, 10.0)))
     assert w == pytest.approx(math.pi / 2)
     assert v == 0.0  # d_min 0.2 < d_stop
-    v, w = oa.propose(situation(open_features(r, d_min=1.0), goal=(0.0, 10.0)))
+    v, w = literal.propose(situation(open_features(r, d_min=1.0), goal=(0.0, 10.0)))
     assert v == pytest.approx(0.3 * 0.2)  # cos 90 deg = 0 -> the 0.2 floor
+    # slowing on the chosen direction: an obstacle elsewhere (d_min 0.2) does not stop the robot
+    v, w = make("obstacle_avoidance").propose(situation(open_features(r, d_min=0.2), goal=(0.0, 10.0)))
+    assert w == pytest.approx(math.pi / 2) and v == pytest.approx(0.3 * 0.2)
+    r[0] = r[1] = 0.2
+    v, w = make("obstacle_avoidance").propose(situation(open_features(r, d_min=0.2), goal=(0.0, 10.0)))
+    # widened: sonars 0, 1, 2 -> 0.2 (scores 0.2, 0.2 - 0.5*0.698, 0.2 - 0.5*1.047); sonar 3 -> 1.0, score
+    # 1.0 - 0.5*(80 deg = 1.396 rad) = 0.302, the best; its range 1.0 >= d_slow gives full speed
+    assert w == pytest.approx(math.radians(10))
+    assert v == pytest.approx(0.3 * math.cos(math.radians(10)))
 
 
 @SETTINGS
@@ -244,3 +277,21 @@ def test_propose_agrees_with_the_documented_laws(x, th, d, side, gx, gy, theta):
     alpha = math.atan2(math.sin(math.atan2(gy, gx) - theta), math.cos(math.atan2(gy, gx) - theta))
     assert make("point_to_point").propose(situation(pose=pose, goal=(gx, gy))) == pytest.approx(
         point_to_point_law(rho, alpha, 0.3, 3.0, 1.0), abs=1e-12)
+
+
+@settings(max_examples=100, deadline=None)
+@given(r=st.lists(st.floats(0.1, 5.0), min_size=8, max_size=8), widen=st.integers(1, 3))
+def test_erode_is_the_windowed_minimum(r, widen):
+    from difnav_cli.controllers.obstacle_avoidance import erode
+
+    out = list(r)
+    for _ in range(widen):
+        out = erode(out)
+    assert out == [min(r[max(0, i - widen):i + widen + 1]) for i in range(8)]
+    # the unrolled default path picks the same direction as the generic one
+    ranges = list(r) + [MAX] * 8
+    one = make("obstacle_avoidance").propose(situation(open_features(ranges), goal=(3.0, 4.0)))
+    import difnav_cli.controllers.obstacle_avoidance as oa_mod
+    ranges_w = [min(r[max(0, i - 1):i + 2]) for i in range(8)]
+    best = max(range(8), key=lambda i: (min(ranges_w[i], 2.0) - 0.5 * abs(oa_mod._DIRECTIONS[i][0] - math.atan2(4.0, 3.0)), -i))
+    assert one[1] == pytest.approx(oa_mod._DIRECTIONS[best][0])
