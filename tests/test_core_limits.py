@@ -34,9 +34,10 @@ def test_limits_hold_and_reachable_targets_pass(v, w, pv, pw):
     lv, lw = limit_command(v, w, pv, pw, ROBOT)
     assert abs(lv) <= 0.3 and abs(lw) <= 1.0
     assert abs(lv - pv) <= DV + 1e-12 and abs(lw - pw) <= DW + 1e-12
-    if abs(v) <= 0.3 and abs(v - pv) <= DV:
+    # a target reachable with some margin (rounding of the bounds aside) passes unchanged
+    if abs(v) <= 0.3 and abs(v - pv) < DV - 1e-12:
         assert lv == v
-    if abs(w) <= 1.0 and abs(w - pw) <= DW:
+    if abs(w) <= 1.0 and abs(w - pw) < DW - 1e-12:
         assert lw == w
     lim = CommandLimiter(ROBOT)
     lim.reset(pv, pw)
