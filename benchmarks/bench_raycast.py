@@ -63,7 +63,7 @@ def main() -> None:
           f"{g.shape[1]} x {g.shape[0]} cells)")
     print(f"  sonar rings, 1 per call {single:8.0f} rings/s ({1e6 / single:.1f} us per ring, noise on)")
     print(f"  sonar rings, batched    {batch:8.0f} rings/s (read_many, 1000 poses per call; target 50000)")
-    print(f"  robot body steps        {body_rate:8.0f} steps/s (0.1 s, 10 substeps when accelerating)")
+    print(f"  robot body steps        {body_rate:8.0f} steps/s (0.1 s periods, 2 substeps when accelerating)")
     print(f"  peak memory             {peak:8.0f} MB")
 
 

@@ -37,8 +37,31 @@ def test_ramp_from_rest():
     body = RobotBody(Pose(0.0, 0.0, 0.0), rp)
     body.step(1.0, 0.0, 0.5)  # command above what 0.5 s of 0.3 m/s^2 allows
     assert body.v == pytest.approx(rp.a_v * 0.5)
-    # distance under a constant acceleration, 1/2 a t^2, up to the substep discretisation (a h t / 2)
-    assert body.pose.x == pytest.approx(0.5 * rp.a_v * 0.25, abs=rp.a_v * 0.01 * 0.5 / 2 + 1e-12)
+    # distance under a constant acceleration, 1/2 a t^2 (the ramp is integrated exactly)
+    assert body.pose.x == pytest.approx(0.5 * rp.a_v * 0.25, abs=1e-12)
+    # reaching the command part-way: 0.3 m/s from 0.25 m/s takes 1/6 s, then constant
+    body = RobotBody(Pose(0.0, 0.0, 0.0), rp, v=0.25)
+    body.step(0.3, 0.0, 0.5)
+    tau = 0.05 / rp.a_v
+    assert body.pose.x == pytest.approx(0.25 * tau + 0.5 * rp.a_v * tau ** 2 + 0.3 * (0.5 - tau), abs=1e-12)
+
+
+def test_ramped_turn_matches_fine_integration():
+    # accelerating into a turn: the substep arcs agree with a 1e-4 s Euler integration to < 1 mm
+    rp = RobotParams()
+    body = RobotBody(Pose(0.0, 0.0, 0.0), rp)
+    x = y = th = v = w = 0.0
+    h = 1e-4
+    for _ in range(10):
+        body.step(0.3, 1.0, 0.1)
+        for _ in range(1000):
+            v = min(0.3, v + rp.a_v * h)
+            w = min(1.0, w + rp.a_w * h)
+            x += v * h * math.cos(th + 0.5 * w * h)
+            y += v * h * math.sin(th + 0.5 * w * h)
+            th += w * h
+    assert math.hypot(body.pose.x - x, body.pose.y - y) < 1e-3
+    assert abs(wrap_angle(body.pose.theta - th)) < 1e-3
 
 
 @settings(max_examples=40, deadline=None)
@@ -62,7 +85,7 @@ def test_collision_stops_the_body():
         body.step(0.3, 0.0, 0.1)
     assert body.collided
     # stopped at the first substep closer than the radius: the face is 1.0 m away
-    assert 1.0 - 0.25 - 0.3 * 0.01 - 1e-9 <= body.pose.x < 0.75 + 1e-9
+    assert 1.0 - 0.25 - 0.3 * body.substep - 1e-9 <= body.pose.x < 0.75 + 1e-9
     assert body.v == 0.0
 
 

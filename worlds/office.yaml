@@ -49,7 +49,7 @@ obstacles:
 sonar:
   range_sigma: 0.015          # m, >= 0: standard deviation of the Gaussian range noise
   dropout: 0.03               # probability 0..1 that a reading is lost (reads max range)
-  specular_deg: 65.0          # deg, 0..90: a ray meeting a surface beyond this angle from its normal
+  specular_deg: 70.0          # deg, 0..90: a ray meeting a surface beyond this angle from its normal
                               #   gets no echo (90 = never specular)
   rays: 5                     # integer 1..15: rays sampling each sonar's cone
   cone_deg: 30.0              # deg, 0..90: full width of each sonar's beam

@@ -1,8 +1,8 @@
 """Unicycle robot body with acceleration limits, and simulated odometry with optional drift (SPEC §2).
 
-x' = v cos(theta), y' = v sin(theta), theta' = w. Within one substep v and w are constant and the pose
-moves along the exact arc, so a run at constant (v, w) follows the closed-form circle whatever the
-substep length; the substeps exist for the acceleration ramps (a_v, a_w) toward the command.
+x' = v cos(theta), y' = v sin(theta), theta' = w. A run at constant (v, w) follows the closed-form
+circle exactly; while the speeds ramp (a_v, a_w) toward the command, each substep takes the exact
+distance and heading change of the ramp and lays them along one arc.
 """
 
 from __future__ import annotations
@@ -28,25 +28,32 @@ def arc(x: float, y: float, theta: float, v: float, w: float, dt: float) -> tupl
     return x + r * (math.sin(th1) - math.sin(theta)), y - r * (math.cos(th1) - math.cos(theta)), th1
 
 
-def _toward(current: float, target: float, max_change: float) -> float:
-    d = target - current
-    if d > max_change:
-        return current + max_change
-    if d < -max_change:
-        return current - max_change
-    return target
+def ramp(v0: float, target: float, a: float, h: float) -> tuple[float, float]:
+    """Speed after h seconds ramping from v0 toward target at rate a, and its exact integral over h.
+
+    Works for v (m/s, a in m/s^2; the integral is the distance, m) and w (rad/s; the heading change).
+    """
+    d = target - v0
+    if abs(d) <= a * h:
+        tau = abs(d) / a  # the command is reached after tau, then held
+        return target, 0.5 * (v0 + target) * tau + target * (h - tau)
+    v1 = v0 + (a * h if d > 0 else -a * h)
+    return v1, 0.5 * (v0 + v1) * h
 
 
 class RobotBody:
     """Pioneer 2-DX body: pose (m, rad), current speeds v (m/s), w (rad/s).
 
     ``step(v_cmd, w_cmd, dt)`` ramps v and w toward the command at most a_v, a_w (RobotParams) per
-    second, integrating ``substeps`` exact arcs per control period (10 for 0.1 s by default). With
-    ``grid`` given, the body stops at the first substep whose clearance is below the radius and sets
-    ``collided``; ``min_clearance`` (m, centre to obstacle) is tracked over all substeps.
+    second. The period is split into substeps (``substep`` s, 0.05 by default: 2 per 0.1 s period);
+    in each, the distance and heading change are the exact integrals of the ramping speeds, laid
+    along one arc, so speeds, travelled distance and heading are exact and only the arc's shape
+    within a substep is approximated (by a circle instead of a clothoid). With ``grid`` given, the
+    body stops at the first substep whose clearance is below the radius and sets ``collided``;
+    ``min_clearance`` (m, centre to obstacle) is tracked over the substeps.
     """
 
-    def __init__(self, pose: Pose, robot: RobotParams | None = None, *, substep: float = 0.01,
+    def __init__(self, pose: Pose, robot: RobotParams | None = None, *, substep: float = 0.05,
                  grid=None, v: float = 0.0, w: float = 0.0):
         self.robot = robot if robot is not None else RobotParams()
         self.substep = float(substep)
@@ -66,9 +73,6 @@ class RobotBody:
         """Advance dt seconds toward the commanded speeds; return the new pose."""
         if self.collided:
             return self.pose
-        n = max(1, int(math.ceil(dt / self.substep - 1e-9)))
-        h = dt / n
-        dv, dw = self.robot.a_v * h, self.robot.a_w * h
         x, y, th, v, w = self.x, self.y, self.theta, self.v, self.w
         grid = self.grid
         if grid is None and v == v_cmd and w == w_cmd:
@@ -76,11 +80,14 @@ class RobotBody:
             x, y, th = arc(x, y, th, v, w, dt)
             self.distance += abs(v) * dt
         else:
+            n = max(1, int(math.ceil(dt / self.substep - 1e-9)))
+            h = dt / n
+            a_v, a_w = self.robot.a_v, self.robot.a_w
             for _ in range(n):
-                v = _toward(v, v_cmd, dv)
-                w = _toward(w, w_cmd, dw)
-                x, y, th = arc(x, y, th, v, w, h)
-                self.distance += abs(v) * h
+                v, ds = ramp(v, v_cmd, a_v, h)
+                w, dth = ramp(w, w_cmd, a_w, h)
+                x, y, th = arc(x, y, th, ds / h, dth / h, h)
+                self.distance += abs(ds)
                 if grid is not None:
                     c = grid.clearance(x, y)
                     if c < self.min_clearance:

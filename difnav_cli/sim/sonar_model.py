@@ -34,7 +34,7 @@ class SonarNoise:
     range_sigma: float = param(0.015, unit="m", ge=0.0, doc="standard deviation of the Gaussian range noise")
     dropout: float = param(0.03, unit="1", ge=0.0, le=1.0,
                            doc="probability that a reading is lost (reads max range)")
-    specular_deg: float = param(65.0, unit="deg", gt=0.0, le=90.0,
+    specular_deg: float = param(70.0, unit="deg", gt=0.0, le=90.0,
                                 doc="a ray meeting a surface beyond this angle from its normal gets no echo "
                                     "(90 = never specular)")
     rays: int = param(5, unit="1", ge=1, le=15, doc="rays sampling each sonar's cone")
@@ -158,7 +158,23 @@ class SonarModel:
 
     def read(self, pose: Pose) -> np.ndarray:
         """The 16 readings (m) at ``pose``, in sonar order, within [min_range, max_range]."""
-        r = np.minimum.reduce(self.rays(pose), axis=0)
+        hb = int(round(pose.theta * self._per_rad)) % self._nb
+        x0, x1, y0, y1 = self._safe
+        if x0 <= pose.x <= x1 and y0 <= pose.y <= y1:
+            # rays() inlined: this is the simulation's innermost call
+            fx = self._mfx[hb] + (pose.x - self._ox) * self._inv
+            fy = self._mfy[hb] + (pose.y - self._oy) * self._inv
+            ix = fx.astype(np.intp)
+            iy = fy.astype(np.intp)
+            tb = self.table
+            code = tb.codes[iy * self._w + ix + self._boff[hb]]
+            gi = tb.decode_k[code] + self._b16[hb]
+            fx -= ix
+            fy -= iy
+            t = tb.decode_t[code] + self._gx[gi] * fx + self._gy[gi] * fy + self._gextra[gi]
+            r = np.minimum.reduce(t.reshape(self._k, self._n), axis=0)
+        else:
+            r = np.minimum.reduce(self.rays(pose), axis=0)
         if not self.ideal:
             r += self._noise_row()
         return _clip(r, self._lo, self._hi, out=r)
