@@ -21,6 +21,8 @@ from difnav_cli.params import RobotParams, SonarParams
 from difnav_cli.sensing.features import Features, extract_features
 from difnav_cli.sensing.sonar import SonarHold
 
+_new = tuple.__new__
+
 
 class SupervisorLike(Protocol):
     """What the cycle needs of the fuzzy supervisor (difnav_cli/fuzzy/supervisor.py)."""
@@ -171,4 +173,5 @@ class ControlCycle:
             self.limiter.reset()
         else:
             command = self.limiter.apply(result.v, result.w)
-        return StepRecord(f, self.names, proposals, R, result, command, distance, reached, self._sv, self._sw)
+        # tuple.__new__: the NamedTuple without its Python-level __new__ (all fields given; as in _make)
+        return _new(StepRecord, (f, self.names, proposals, R, result, command, distance, reached, self._sv, self._sw))

@@ -76,6 +76,9 @@ def _wall(r_a, r_b, xa, ya, ca, sa, xb, yb, cb, sb) -> WallEstimate:
 
 
 _HALF_PI = 0.5 * math.pi
+#: NamedTuple construction without the generated Python-level __new__ (what ``_make`` does): all
+#: fields are passed, so it is the same object at a fifth of the cost on the per-cycle path.
+_new = tuple.__new__
 
 # Only the perpendicular side sonars are used for the wall lines: with a ~30 deg cone the +-50 deg
 # and +-130 deg sonars return the nearest point in their cone, not the point on their axis, which
@@ -119,7 +122,7 @@ def extract_features(held: Sequence[float], max_range: float) -> Features:
         dx = xa + la * ca - pbx
         dy = ya + la * sa - pby
         norm = hypot(dx, dy)  # > 0: the two sonars sit 0.226 m apart along x and look sideways
-        left = WallEstimate(abs(dx * pby - dy * pbx) / norm, atan2(dy, dx))
+        left = _new(WallEstimate, (abs(dx * pby - dy * pbx) / norm, atan2(dy, dx)))
     if ra < max_range and rb < max_range:
         xa, ya, ca, sa, xb, yb, cb, sb = _GEOM_R
         pbx = xb + rb * cb
@@ -127,5 +130,5 @@ def extract_features(held: Sequence[float], max_range: float) -> Features:
         dx = xa + ra * ca - pbx
         dy = ya + ra * sa - pby
         norm = hypot(dx, dy)
-        right = WallEstimate(abs(dx * pby - dy * pbx) / norm, atan2(dy, dx))
-    return Features(d_min, d_l, d_r, d_l * d_r, d_l if d_l < d_r else d_r, held, left, right)
+        right = _new(WallEstimate, (abs(dx * pby - dy * pbx) / norm, atan2(dy, dx)))
+    return _new(Features, (d_min, d_l, d_r, d_l * d_r, d_l if d_l < d_r else d_r, held, left, right))
