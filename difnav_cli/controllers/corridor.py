@@ -16,11 +16,6 @@ class CorridorParams:
     k_x: float = param(2.0, unit="1/m^2", gt=0.0, doc="lateral-offset gain")
 
 
-def sinc(x: float) -> float:
-    """sin(x)/x, 1 at x = 0."""
-    return math.sin(x) / x if abs(x) > 1e-9 else 1.0
-
-
 def corridor_law(x_err: float, th_err: float, v_c: float, k_th: float, k_x: float) -> tuple[float, float]:
     """(v m/s, w rad/s) from the lateral offset ``x_err`` (m, positive = left of the centre line)
     and the heading ``th_err`` relative to the corridor axis (rad, CCW positive).
@@ -32,7 +27,7 @@ def corridor_law(x_err: float, th_err: float, v_c: float, k_th: float, k_x: floa
       th~ -> 0 and then th~' = -k_x v x~ = 0 forces x~ -> 0 (v = v_c cos(th~) > 0 near the axis).
     """
     v = v_c * math.cos(th_err)
-    s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0  # sinc, inlined: hot path
+    s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0  # sin(th~)/th~, 1 at 0
     w = -k_th * math.tanh(th_err) - k_x * v * x_err * s
     return v, w
 

@@ -26,7 +26,7 @@ def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th:
     w = -k_th tanh(th~) + side k_d v d~ sin(th~)/th~ the cross terms cancel: V' = -k_th th~ tanh(th~) <= 0.
     """
     v = v_w * math.cos(th_err)
-    s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0  # sinc, inlined: hot path
+    s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0  # sin(th~)/th~, 1 at 0
     w = -k_th * math.tanh(th_err) + side * k_d * v * d_err * s
     return v, w
 

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
-
 from difnav_cli.config.fields import param
 from difnav_cli.fusion.base import FUSIONS, FusionResult, FusionStrategy
 
@@ -85,15 +83,6 @@ class ChannelFilter:
         """(y-, Y-): Y- = 1/(1/Y + q), y- = Y- x_prev."""
         Yp = 1.0 / (1.0 / self.Y + self.q)
         return Yp * self.x, Yp
-
-    def commit(self, y: float, Y: float) -> float:
-        """Take the assimilated (y, Y) as the new state; returns u* = y/Y."""
-        u = y / Y
-        if u - u != 0.0:  # NaN or inf: keep the old state (cheaper than math.isfinite here)
-            raise ValueError(f"DIF produced a non-finite output (y={y!r}, Y={Y!r})")
-        self.x = u
-        self.Y = Y
-        return u
 
 
 @FUSIONS.register("dif")
