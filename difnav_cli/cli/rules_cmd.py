@@ -78,6 +78,102 @@ def evaluate(path: Path, d_min: float, d_l: float, d_r: float) -> dict:
     return {"features": features, "R": R, "fired": sup.explain(*x)}
 
 
+def synthetic_ranges(d_min: float, d_l: float, d_r: float, max_range: float) -> list[float]:
+    """A 16-sonar ring that shows the given features: frontal sonars 1..6 read d_min, the side pairs
+    (0, 15) and (7, 8) read d_l and d_r, the rest see nothing (m)."""
+    ranges = [max_range] * 16
+    for i in range(1, 7):
+        ranges[i] = d_min
+    ranges[0] = ranges[15] = d_l
+    ranges[7] = ranges[8] = d_r
+    return ranges
+
+
+def _parse_pair(text: str, what: str, n: int = 2) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(p) for p in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise DifnavError(f"{what}: expected {n} comma-separated numbers, but got '{text}'", exit_code=2)
+    return vals
+
+
+def fuse(path: Path, d_min: float, d_l: float, d_r: float, *, proposals: list[str] | None = None,
+         pose: str | None = None, goal: str | None = None, steps: int = 1) -> dict:
+    """Fuse one situation by hand: the supervisor's R, each controller's proposal (given as
+    NAME=V,W or computed by the controllers from a pose X,Y,THETA_DEG and goal X,Y), and the rule
+    base's fusion strategy run ``steps`` times on the same inputs (the DIF's memory shows as the
+    prior's share). Returns a dict: proposals, R, R_v, R_w, share_v, share_w, prior shares, fused."""
+    import numpy as np
+
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.cycle import ControlCycle
+    from difnav_cli.geometry import Pose
+
+    result = evaluate(path, d_min, d_l, d_r)
+    rb = load_rulebase(path)
+    cycle = ControlCycle.from_rulebase(rb)
+    names = list(cycle.names)
+    R = [result["R"][n] for n in names]
+    if proposals:
+        given: dict[str, tuple[float, float]] = {}
+        for item in proposals:
+            name, _, vw = item.partition("=")
+            if name not in names:
+                from difnav_cli.registry import UnknownName
+
+                raise DifnavError(f"--propose: {UnknownName('controller', name, names)}", exit_code=2)
+            given[name] = _parse_pair(vw, f"--propose {name}")
+        missing = [n for n in names if n not in given]
+        if missing:
+            raise DifnavError(f"--propose: no proposal for {', '.join(missing)} (give NAME=V,W for each)", exit_code=2)
+        P = np.array([given[n] for n in names], dtype=float)
+        for _ in range(steps):
+            fr = cycle.fusion.fuse(P, np.array(R))
+        fused = (fr.v, fr.w)
+        share_v, share_w, pv, pw = fr.share_v, fr.share_w, fr.prior_share_v, fr.prior_share_w
+        props = [tuple(p) for p in P.tolist()]
+    else:
+        if pose is None or goal is None:
+            raise DifnavError("--fuse needs either --propose NAME=V,W for every controller, or --pose and --goal",
+                              exit_code=2)
+        x, y, th = _parse_pair(pose, "--pose", 3)
+        g = _parse_pair(goal, "--goal")
+        ranges = synthetic_ranges(result["features"]["d_min"], min(d_l, rb.sonar.max_range),
+                                  min(d_r, rb.sonar.max_range), rb.sonar.max_range)
+        for _ in range(steps):
+            rec = cycle.step(ranges, Pose(x, y, math.radians(th)), g)
+        fused, props = rec.fused, [tuple(p) for p in rec.proposals]
+        share_v, share_w, pv, pw = rec.share_v, rec.share_w, rec.prior_share_v, rec.prior_share_w
+        R = list(rec.R)
+    sv, sw = rb.robot.v_max ** 2, rb.robot.w_max ** 2
+    return {
+        **result,
+        "fusion": rb.fusion.type,
+        "steps": steps,
+        "controllers": {n: {"v": props[i][0], "w": props[i][1], "R": R[i], "R_v": R[i] * sv, "R_w": R[i] * sw,
+                            "share_v": share_v[i], "share_w": share_w[i]} for i, n in enumerate(names)},
+        "prior_share": {"v": pv, "w": pw},
+        "fused": {"v": fused[0], "w": fused[1]},
+    }
+
+
+def _show_fuse(result: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=f"fusion by {result['fusion']} after {result['steps']} step(s) on constant inputs")
+    for col in ("controller", "v m/s", "w rad/s", "R", "R_v", "R_w", "share v", "share w"):
+        t.add_column(col, justify="left" if col == "controller" else "right")
+    for n, c in result["controllers"].items():
+        t.add_row(n, f"{c['v']:+.4f}", f"{c['w']:+.4f}", f"{c['R']:.4g}", f"{c['R_v']:.4g}", f"{c['R_w']:.4g}",
+                  f"{c['share_v']:.3f}", f"{c['share_w']:.3f}")
+    t.add_row("(prior)", "", "", "", "", "", f"{result['prior_share']['v']:.3f}", f"{result['prior_share']['w']:.3f}")
+    t.add_row("fused", f"{result['fused']['v']:+.4f}", f"{result['fused']['w']:+.4f}", "", "", "", "", "", style="bold")
+    Console().print(t)
+
+
 def _show_eval(result: dict, path: Path) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -203,14 +299,27 @@ def register(app: typer.Typer) -> None:
         d_l: float = typer.Option(..., "--d-l", help="Left side distance (m).", show_default=False),
         d_r: float = typer.Option(..., "--d-r", help="Right side distance (m).", show_default=False),
         as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+        do_fuse: bool = typer.Option(False, "--fuse", help="Also fuse: needs --propose for every controller, or --pose and --goal."),
+        propose: Optional[List[str]] = typer.Option(None, "--propose", help="NAME=V,W: a controller's proposal (m/s, rad/s); repeat per controller."),
+        pose: Optional[str] = typer.Option(None, "--pose", help="X,Y,THETA_DEG: robot pose (m, m, deg) for the controllers to propose from."),
+        goal: Optional[str] = typer.Option(None, "--goal", help="X,Y: goal (m) for the controllers."),
+        steps: int = typer.Option(1, "--steps", min=1, help="Fusion steps on the same inputs (shows the DIF's memory)."),
     ) -> None:
-        """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules."""
+        """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules.
+
+        With --fuse, also fuse the controllers' proposals and show each one's share of v and w.
+        """
         try:
-            result = evaluate(file, d_min, d_l, d_r)
+            if do_fuse or propose or pose or goal:
+                result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps)
+            else:
+                result = evaluate(file, d_min, d_l, d_r)
             if as_json:
                 typer.echo(json.dumps(result, indent=2))
             else:
                 _show_eval(result, file)
+                if "fused" in result:
+                    _show_fuse(result)
         except (ConfigError, DifnavError) as exc:
             raise _fail(exc) from None
 
