@@ -91,7 +91,7 @@ class Simulation:
     def step(self) -> Sample:
         """Run one control period; sets ``outcome`` when the episode ends."""
         pose = self.body.pose
-        ranges = tuple(self.sonar.read(pose))
+        ranges = self.sonar.read(pose).tolist()  # plain floats: numpy scalars slow the cycle down
         rec = self.cycle.step(ranges, pose, self.world.goal)
         clearance = self.world.grid.clearance(pose.x, pose.y) - self.radius
         self.min_clearance = min(self.min_clearance, clearance)
