@@ -12,6 +12,7 @@ from rich.console import Console
 
 from difnav_cli.config.diagnostics import ConfigError
 from difnav_cli.errors import DifnavError
+from difnav_cli.registry import UnknownName
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
@@ -31,6 +32,9 @@ def cli_errors() -> Iterator[None]:
     except DifnavError as exc:
         err_console.print(f"difnav: error: {exc}", markup=False)
         raise typer.Exit(exc.exit_code)
+    except UnknownName as exc:  # e.g. --fusion diff: a usage error with a suggestion
+        err_console.print(f"difnav: error: {exc}", markup=False)
+        raise typer.Exit(EXIT_USAGE)
 
 
 def default_rules_path() -> Path:

@@ -21,7 +21,7 @@ def register(app: typer.Typer) -> None:
 def _fmt(mean: float, std: float, digits: int) -> str:
     if mean is None or (isinstance(mean, float) and math.isnan(mean)):
         return "-"
-    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+    return f"{mean:.{digits}f}±{std:.{digits}f}"
 
 
 def compare(
@@ -42,6 +42,8 @@ def compare(
     from difnav_cli.sim.world import load_world
 
     console = Console(highlight=False)
+    if not console.is_terminal:
+        console = Console(highlight=False, width=170)  # a pipe or file: do not wrap the table at 80 columns
     names = [f.strip() for f in fusion.split(",") if f.strip()]
     with cli_errors():
         for n in names:

@@ -1,0 +1,114 @@
+"""`difnav sim` and `difnav report` through typer's runner: exit codes, logs, summaries, bad input."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from difnav_cli.cli.app import app
+from difnav_cli.runlog import read_log
+
+runner = CliRunner()
+TINY = "tests/data/worlds/tiny.yaml"
+BLIND = "tests/data/worlds/wall_ahead.yaml"  # every sonar reading lost: the robot cannot see the wall
+
+
+def test_tiny_world_reaches_the_goal_and_the_log_is_complete(tmp_path):
+    log = tmp_path / "run.jsonl"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(log)])
+    assert res.exit_code == 0, res.output
+    assert "outcome: goal" in res.output
+    rl = read_log(log)
+    assert rl.header["mode"] == "sim" and rl.header["world"] == TINY
+    assert rl.summary["outcome"] == "goal"
+    last = rl.steps[-1]
+    assert last["goal_reached"] and last["command"] == {"v": 0.0, "w": 0.0}
+    # The goal is 1.5 m ahead: the robot stops within the 0.1 m tolerance of it.
+    assert math.hypot(last["pose"][0] - 1.5, last["pose"][1]) < 0.1 + 0.03
+    step = rl.steps[10]
+    assert set(step["controllers"]) == {"corridor", "point_to_point", "obstacle_avoidance", "wall_following"}
+    for c in step["controllers"].values():
+        # R as used by the filters: the unscaled R times v_max^2 (0.09) and w_max^2 (1).
+        assert c["R_v"] == pytest.approx(c["R"] * 0.09) and c["R_w"] == pytest.approx(c["R"])
+    assert {"Y_prior", "Y"} <= set(step["fusion"]["v"])
+    assert len(step["sonar"]) == 16
+    # Shares plus the prior's share make the whole fused output in each channel.
+    for ch in ("v", "w"):
+        total = sum(c["share_" + ch] for c in step["controllers"].values()) + step["prior_share"][ch]
+        assert total == pytest.approx(1.0)
+
+
+def test_report_recomputes_the_summary_indexes(tmp_path):
+    log = tmp_path / "run.jsonl"
+    runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(log)])
+    rl = read_log(log)
+    # Distance from the logged poses by hand, against the summary the run wrote.
+    poses = [s["pose"] for s in rl.steps]
+    dist = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
+    assert rl.summary["indexes"]["distance_m"] == pytest.approx(dist)
+    res = runner.invoke(app, ["report", str(log)])
+    assert res.exit_code == 0, res.output
+    assert f"{dist:.2f} m" in res.output and "goal" in res.output
+
+
+def test_blind_robot_collides_exit_3(tmp_path):
+    res = runner.invoke(app, ["sim", "--world", BLIND, "--fast", "--no-live"])
+    assert res.exit_code == 3, res.output
+    assert "collision" in res.output
+
+
+def test_time_limit_exit_4():
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--max-time", "1"])
+    assert res.exit_code == 4, res.output
+    assert "timeout" in res.output
+
+
+def test_bad_world_is_one_line_with_position(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("start: {x: 0, y: 0, heading_deg: 0}\ngoal: {x: 1, y: 0}\nobstacels: []\n")
+    res = runner.invoke(app, ["sim", "--world", str(bad), "--fast", "--no-live"])
+    assert res.exit_code == 1
+    assert f"{bad}:3:1: error[E003]" in res.output and "did you mean 'obstacles'" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_missing_world_and_unknown_fusion_are_usage_errors(tmp_path):
+    res = runner.invoke(app, ["sim", "--world", str(tmp_path / "nope.yaml"), "--fast", "--no-live"])
+    assert res.exit_code == 2 and "nope.yaml" in res.output and "Traceback" not in res.output
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--fusion", "diff"])
+    assert res.exit_code == 2 and "did you mean 'dif'" in res.output
+
+
+def test_report_on_a_log_cut_mid_line(tmp_path):
+    log = tmp_path / "run.jsonl"
+    runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(log)])
+    text = log.read_text().splitlines()
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text("\n".join(text[:20]) + "\n" + text[20][:30])
+    res = runner.invoke(app, ["report", str(cut)])
+    assert res.exit_code == 0, res.output
+    assert "incomplete" in res.output and "truncated" in res.output
+
+
+def test_ctrl_c_ends_cleanly_with_the_summary_and_the_log(tmp_path):
+    # Real-time pacing, interrupted after a second: exit 130, summary printed, log ends with a summary.
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "difnav_cli", "sim", "--world", "worlds/short.yaml", "--no-live",
+                             "--log", str(log)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=Path(__file__).resolve().parents[1])
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 10):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted" in out and "Traceback" not in err
+    rl = read_log(log)
+    assert rl.summary["outcome"] == "interrupted" and len(rl.steps) >= 8

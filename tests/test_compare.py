@@ -1,0 +1,62 @@
+"""`difnav compare`: aggregation by hand, worker processes, outputs, bad input."""
+
+import csv
+import json
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+from difnav_cli.cli.app import app
+from difnav_cli.compare import RunResult, aggregate, make_jobs, run_jobs
+
+runner = CliRunner()
+TINY = "tests/data/worlds/tiny.yaml"
+
+
+def _r(outcome, seed, t, fusion="dif"):
+    ind = {"safety_mm": 300.0, "clearance_mm": 200.0, "average_velocity_mm_s": 250.0, "smoothness_deg": 1.0,
+           "distance_m": 2.0, "time_s": t}
+    return RunResult("w.yaml", fusion, seed, outcome, ind)
+
+
+def test_aggregate_counts_outcomes_and_averages_successes_only():
+    rows = aggregate([_r("goal", 0, 10.0), _r("goal", 1, 14.0), _r("collision", 2, 99.0), _r("timeout", 3, 300.0)])
+    (row,) = rows
+    assert (row["runs"], row["success"], row["collisions"], row["timeouts"]) == (4, 2, 1, 1)
+    assert row["time_s_mean"] == pytest.approx(12.0)
+    assert row["time_s_std"] == pytest.approx(math.sqrt(8.0))  # sample std of {10, 14}
+
+
+def test_aggregate_with_no_success_has_no_mean():
+    (row,) = aggregate([_r("collision", 0, 5.0)])
+    assert row["success"] == 0 and math.isnan(row["time_s_mean"])
+
+
+def test_workers_give_the_same_results_as_in_process():
+    jobs = make_jobs([TINY], ["dif", "priority"], 2, "rules/paper.yaml")
+    one, i1 = run_jobs(jobs, 1)
+    two, i2 = run_jobs(jobs, 2)
+    assert not i1 and not i2
+    key = lambda r: (r.fusion, r.seed)  # noqa: E731
+    assert [(r.outcome, r.indexes) for r in sorted(one, key=key)] == [(r.outcome, r.indexes) for r in sorted(two, key=key)]
+
+
+def test_cli_writes_csv_and_json(tmp_path):
+    out = tmp_path / "r.csv"
+    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "dif,blend", "--seeds", "2", "--jobs", "1",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 4 and {r["fusion"] for r in rows} == {"dif", "blend"}
+    assert all(r["outcome"] == "goal" for r in rows)
+    out_json = tmp_path / "r.json"
+    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1",
+                              "--out", str(out_json)])
+    data = json.loads(out_json.read_text())
+    assert data["summary"][0]["success"] == 1 and len(data["runs"]) == 1
+
+
+def test_unknown_strategy_is_a_usage_error():
+    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "dif,blnd", "--seeds", "1"])
+    assert res.exit_code == 2 and "did you mean 'blend'" in res.output
