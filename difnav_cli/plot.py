@@ -28,26 +28,33 @@ def _pyplot():
     return plt
 
 
+def _draw_world(ax, world) -> None:
+    """The occupancy grid (m), start and goal."""
+    g = world.grid
+    extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
+              g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
+    ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+    ax.plot(world.start.x, world.start.y, "ks", markersize=6, label="start")
+    ax.plot(world.goal[0], world.goal[1], "k*", markersize=12, label="goal")
+
+
 def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np.ndarray, names: Sequence[str],
                 R: np.ndarray, title: str = "") -> None:
     """Save the two-panel figure. t (s, n), xy (m, n x 2), lead (index into names, n), R (n x k, unscaled)."""
     plt = _pyplot()
     fig, (ax, axr) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
     if world is not None:
-        g = world.grid
-        extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
-                  g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
-        ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
-        ax.plot(world.start.x, world.start.y, "ks", label="start")
-        ax.plot(world.goal[0], world.goal[1], "k*", markersize=14, label="goal")
+        _draw_world(ax, world)
     for k, name in enumerate(names):
         mask = lead == k
         if mask.any():
             ax.scatter(xy[mask, 0], xy[mask, 1], s=4, color=COLOURS.get(name, f"C{k}"), label=name)
+    if world is None and len(xy):
+        ax.plot(xy[0, 0], xy[0, 1], "ks", markersize=6, label="start")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="best", fontsize=8, markerscale=3)
+    ax.legend(loc="best", fontsize=8)
     ax.set_title(title or "path (colour: controller with the largest share of w)")
     for k, name in enumerate(names):
         axr.semilogy(t, R[:, k], color=COLOURS.get(name, f"C{k}"), label=name)
@@ -92,15 +99,10 @@ def plot_paths(path: str | Path, world, paths: dict, title: str = "") -> None:
     """One world's paths, one colour per fusion strategy. ``paths``: name -> sequence of (x, y) in m."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
-    g = world.grid
-    extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
-              g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
-    ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+    _draw_world(ax, world)
     for k, (name, xy) in enumerate(sorted(paths.items())):
         arr = np.asarray(xy, dtype=float).reshape(-1, 2)
         ax.plot(arr[:, 0], arr[:, 1], color=f"C{k}", label=name, linewidth=1.5)
-    ax.plot(world.start.x, world.start.y, "ks")
-    ax.plot(world.goal[0], world.goal[1], "k*", markersize=14)
     ax.set_aspect("equal")
     ax.legend(fontsize=8)
     ax.set_title(title)
