@@ -48,11 +48,13 @@ def test_ranges_match_closed_form(room):
         got = tb.cast(np.array([x]), np.array([y]), np.array([b]))[0]
         hx, hy = x + want * math.cos(phi), y + want * math.sin(phi)
         near_corner = min(abs(hx), abs(hx - 4.0)) < 0.3 and min(abs(hy), abs(hy - 3.0)) < 0.3
+        on_x_wall = min(abs(hx), abs(hx - 4.0)) < 1e-6
+        cos_inc = abs(math.cos(phi)) if on_x_wall else abs(math.sin(phi))
         every.append(abs(got - want))
-        if not near_corner:
+        if not near_corner and cos_inc >= 0.5:
             far.append(abs(got - want))
-    # Flat walls: exact up to the table's 2 mm range quantum. Near a corner the hit cell's normal is
-    # diagonal (the corner is rounded by about a cell), so allow more there.
+    # Flat walls met within 60 deg of the normal: exact up to the table's 2 mm range quantum. More
+    # grazing rays and rays near a corner get a sub-cell correction bounded to a cell.
     assert max(far) < 0.003
     assert np.percentile(every, 95) < 0.01
 

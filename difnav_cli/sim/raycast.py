@@ -75,31 +75,38 @@ def _line_offsets(occ: np.ndarray, phi: float, cap: int):
     return out[0], out[1]
 
 
-#: Low bits of a table code: the hit face (bit 3: 0 = a face normal to x, 1 = normal to y) and the
-#: surface orientation for specular reflection (bits 0-2: normal angle ks pi / N_SMOOTH, modulo pi).
+#: Low bits of a table code: bit 4 = "near a face end" (the sub-cell correction is bounded there),
+#: bit 3 = the face entered (0: a face normal to x, 1: normal to y), bits 0-2 = the smoothed surface
+#: orientation for specular reflection (normal angle ks pi / N_SMOOTH, modulo pi).
 N_SMOOTH = 8
-N_NORMALS = 2 * N_SMOOTH  # distinct low-bit values (the gains table's second index)
-#: Range quantum of the table (m) and the bias that keeps stored corner distances non-negative (m).
-RANGE_Q = 0.002
+N_NORMALS = 4 * N_SMOOTH  # distinct low-bit values (the gains table's second index)
+LOW_BITS = 5
+#: Bias (m) that keeps stored ranges non-negative; the range quantum is set per table from max_range.
 RANGE_BIAS = 0.5
-#: Largest stored range code (12 bits); this code also means "no hit".
-CODE_MAX = 4095
-#: Floor on |n.u| in the sub-cell correction, so a grazing ray cannot throw the range far off.
+#: Largest stored range code (11 bits); this code also means "no hit".
+CODE_MAX = 2047
+#: Floors on |n.u| in the sub-cell correction. On a face away from its ends the correction is exact
+#: for |n.u| >= NU_FLOOR (incidence up to 84 deg). Near a face's end the face the ray enters changes
+#: with the origin, and extrapolating along the wrong face would throw the range far off, so there
+#: the correction is bounded to about a cell (NU_FLOOR_END).
 NU_FLOOR = 0.1
+NU_FLOOR_END = 0.5
 
 
 class RayTable:
     """First-hit table of a grid for ``n_bins`` equally spaced directions (bin b = angle 2 pi b / n_bins).
 
-    ``codes[b * n_cells + cell]`` is a uint16. Its top 12 bits hold the range (m) from the cell's
-    lower-left corner along direction b to the face of the hit cell the ray enters, as
-    (t + RANGE_BIAS) / RANGE_Q (CODE_MAX: no hit). Bit 3 says which face (x or y) was entered; bits 0-2
-    hold the smoothed surface orientation of the hit cell (``grid.normals``), used for specular
-    reflection only, so a diagonal wall drawn as a staircase still reflects like a diagonal wall.
+    ``codes[b * n_cells + cell]`` is a uint16. Its top 11 bits hold the range (m) from the cell's
+    centre along direction b to the face of the hit cell the ray enters, as
+    (t + RANGE_BIAS) / range_q (CODE_MAX: no hit). Bit 4 flags a hit near the face's end, bit 3 says
+    which face (x or y) was entered; bits 0-2 hold the smoothed surface orientation of the hit cell
+    (``grid.normals``), used for specular reflection only, so a diagonal wall drawn as a staircase
+    still reflects like a diagonal wall.
 
-    From another origin p in the cell, t(p) = t(corner) + g . (p - corner) / res with
-    g = -res n / (n . u), n the entered face's normal: exact for a flat face, so readings follow the
-    robot continuously instead of jumping by cells. ``decode_t`` / ``decode_k`` turn a code into the
+    From another origin p in the cell, t(p) = t(centre) + g . (p - centre) / res with
+    g = -res n / (n . u), n the entered face's normal (|n . u| floored at NU_FLOOR, NU_FLOOR_END near
+    a face's end): exact for a flat face, so readings follow the robot continuously instead of
+    jumping by cells. ``decode_t`` / ``decode_k`` turn a code into the
     biased float range (m) and its low 4 bits with one gather each.
     """
 
@@ -116,8 +123,10 @@ class RayTable:
         self.n_cells = h * w
         self.resolution = res
         self.max_range = float(max_range)
-        cap = min(int(math.ceil(max_range / res)) + 3, int((CODE_MAX * RANGE_Q - RANGE_BIAS) / res))
+        cap = int(math.ceil(max_range / res)) + 3
         self.cap = cap
+        # Range quantum (m): 11 bits cover max range plus margins (2.8 mm for 5 m).
+        self.range_q = (max_range + 4 * res + RANGE_BIAS + 0.05) / (CODE_MAX - 1)
         nx, ny = grid.normals
         psi = np.mod(np.arctan2(ny, nx), math.pi)
         kcell = (np.rint(psi / (math.pi / N_SMOOTH)).astype(np.int32) % N_SMOOTH).ravel()
@@ -131,6 +140,18 @@ class RayTable:
         self._open_e = ~pad[1:-1, 2:].ravel()
         self._open_s = ~pad[:-2, 1:-1].ravel()
         self._open_n = ~pad[2:, 1:-1].ravel()
+        # Distance (cells) from each face cell to its face's end: along y for faces normal to x,
+        # along x for faces normal to y (a run of occupied cells whose face is open on that side).
+        from difnav_cli.sim.grid import _row_distance_1d
+
+        def along_y(open_side):
+            return _row_distance_1d(~(occ & open_side.reshape(h, w)), 30).astype(np.float32).ravel()
+
+        def along_x(open_side):
+            return _row_distance_1d(~(occ & open_side.reshape(h, w)).T, 30).T.astype(np.float32).ravel()
+
+        self._end_w, self._end_e = along_y(self._open_w), along_y(self._open_e)
+        self._end_s, self._end_n = along_x(self._open_s), along_x(self._open_n)
         codes = np.empty((self.n_bins, self.n_cells), dtype=np.uint16)
         half = self.n_bins // 2
         flat = np.arange(self.n_cells, dtype=np.int32)
@@ -140,9 +161,10 @@ class RayTable:
                 codes[bb] = self._encode(dx.ravel(), dy.ravel(), flat, kcell, bb)
         self.codes = codes.ravel()
         del self._open_w, self._open_e, self._open_s, self._open_n
+        del self._end_w, self._end_e, self._end_s, self._end_n
         code = np.arange(1 << 16)
-        tq = code >> 4
-        self.decode_t = np.where(tq >= CODE_MAX, np.inf, tq * RANGE_Q)  # biased range (m)
+        tq = code >> LOW_BITS
+        self.decode_t = np.where(tq >= CODE_MAX, np.inf, tq * self.range_q)  # biased range (m)
         self.decode_k = (code & (N_NORMALS - 1)).astype(np.int64)
 
     def _encode(self, dx, dy, flat, kcell, b) -> np.ndarray:
@@ -157,15 +179,15 @@ class RayTable:
         ux, uy = (float(v) for v in self.dirs[b])
         fdx = dxs.astype(np.float32)
         fdy = dys.astype(np.float32)
-        # Slab entry of the ray from the origin cell's corner (0, 0) into the hit cell, which spans
-        # [dx, dx + 1] x [dy, dy + 1] (cells): the later of the two near-face crossings.
+        # Slab entry of the ray from the origin cell's centre into the hit cell, which spans
+        # [dx - 1/2, dx + 1/2] x [dy - 1/2, dy + 1/2] (cells): the later of the two near-face crossings.
         big = np.float32(1e9)
         if abs(ux) > 1e-12:
-            tx = (fdx + (0.0 if ux > 0 else 1.0)) * np.float32(1.0 / ux)
+            tx = (fdx + (-0.5 if ux > 0 else 0.5)) * np.float32(1.0 / ux)
         else:
             tx = np.full(fdx.shape, -big, dtype=np.float32)
         if abs(uy) > 1e-12:
-            ty = (fdy + (0.0 if uy > 0 else 1.0)) * np.float32(1.0 / uy)
+            ty = (fdy + (-0.5 if uy > 0 else 0.5)) * np.float32(1.0 / uy)
         else:
             ty = np.full(fdy.shape, -big, dtype=np.float32)
         # Only a face with a free cell in front of it can be entered: a discrete line that lands one
@@ -181,16 +203,28 @@ class RayTable:
         lim_x = min(1.0 + 1.5 / max(abs(ux), 1e-3), 8.0)
         lim_y = min(1.0 + 1.5 / max(abs(uy), 1e-3), 8.0)
         lim = np.where(face_y, np.float32(lim_y), np.float32(lim_x))
-        t_centre = np.float32(ux) * (fdx + 0.5) + np.float32(uy) * (fdy + 0.5)
+        t_centre = np.float32(ux) * fdx + np.float32(uy) * fdy
         np.clip(t, t_centre - lim, t_centre + lim, out=t)
-        t *= np.float32(self.resolution / RANGE_Q)
-        t += np.float32(RANGE_BIAS / RANGE_Q)
+        # Near the entered face's end? Origins across the cell meet the face's plane up to about
+        # 0.71 (1 + tan(incidence)) cells apart along it; closer to the end than that (plus a cell),
+        # the correction is bounded.
+        end_x = (self._end_w if ux > 0 else self._end_e)[hit]
+        end_y = (self._end_s if uy > 0 else self._end_n)[hit]
+        reach = []
+        for c in (ux, uy):
+            a = max(abs(c), 1e-3)
+            reach.append(0.71 * (1.0 + math.sqrt(max(1.0 - a * a, 0.0)) / a) + 1.0)
+        near_end = np.where(face_y, end_y < reach[1], end_x < reach[0])
+        q = self.range_q
+        t *= np.float32(self.resolution / q)
+        t += np.float32(RANGE_BIAS / q)
         np.clip(t, 0, CODE_MAX - 1, out=t)
         tq = np.rint(t).astype(np.uint16)
         tq[nohit] = CODE_MAX
-        tq <<= 4
+        tq <<= LOW_BITS
         tq |= ks.astype(np.uint16)
         tq |= face_y.astype(np.uint16) << 3
+        tq |= near_end.astype(np.uint16) << 4
         return tq
 
     @property
@@ -206,13 +240,15 @@ class RayTable:
         """
         ux, uy = self.dirs[:, 0:1], self.dirs[:, 1:2]  # (n_bins, 1)
         k = np.arange(N_NORMALS)[None, :]
-        face_y = (k >> 3) == 1
+        face_y = ((k >> 3) & 1) == 1
+        floor = np.where((k >> 4) == 1, NU_FLOOR_END, NU_FLOOR)
         nu = np.where(face_y, uy, ux)  # n = (1, 0) or (0, 1)
-        a = np.sign(nu) * np.maximum(np.abs(nu), NU_FLOOR)
-        a = np.where(a == 0, NU_FLOOR, a)
+        a = np.sign(nu) * np.maximum(np.abs(nu), floor)
+        a = np.where(a == 0, floor, a)
         gx = np.where(face_y, 0.0, -self.resolution / a)
         gy = np.where(face_y, -self.resolution / a, 0.0)
-        extra = np.full(gx.shape, -RANGE_BIAS)
+        # stored ranges are from the cell centre: t(p) = t_c + g . (f - 1/2), f = fractional cell position
+        extra = -RANGE_BIAS - 0.5 * (gx + gy)
         if cos_specular is not None:
             sn = self.smooth_normals[k & (N_SMOOTH - 1)]  # (1, 16, 2)
             cos_inc = np.abs(sn[..., 0] * ux + sn[..., 1] * uy)
