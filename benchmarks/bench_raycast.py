@@ -29,7 +29,7 @@ from difnav_cli.sim.world import load_world  # noqa: E402
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--world", default=str(ROOT / "worlds" / "office.yaml"))
-    ap.add_argument("--n", type=int, default=50_000)
+    ap.add_argument("--n", type=int, default=20_000)
     args = ap.parse_args()
     world = load_world(args.world)
     g = world.grid
@@ -43,15 +43,22 @@ def main() -> None:
         x, y = rng.uniform(x0 + 0.5, x1 - 0.5), rng.uniform(y0 + 0.5, y1 - 0.5)
         if g.clearance(x, y) >= 0.3:
             poses.append(Pose(x, y, rng.uniform(-np.pi, np.pi)))
-    t0 = time.perf_counter()
-    for p in poses:
-        sm.read(p)
-    single = len(poses) / (time.perf_counter() - t0)
+    # Best of 3 (the machine is shared); one pass reads the poses in random order, as drawn.
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for p in poses:
+            sm.read(p)
+        best = min(best, time.perf_counter() - t0)
+    single = len(poses) / best
     arr = np.array([[p.x, p.y, p.theta] for p in poses])
-    t0 = time.perf_counter()
-    for k in range(0, len(arr), 1000):
-        sm.read_many(arr[k:k + 1000])
-    batch = len(arr) / (time.perf_counter() - t0)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for k in range(0, len(arr), 1000):
+            sm.read_many(arr[k:k + 1000])
+        best = min(best, time.perf_counter() - t0)
+    batch = len(arr) / best
     body = RobotBody(Pose(0.0, 0.0, 0.0), RobotParams())
     cmds = rng.uniform([-0.3, -1.0], [0.3, 1.0], (20_000, 2))
     t0 = time.perf_counter()

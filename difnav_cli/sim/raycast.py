@@ -281,7 +281,7 @@ class RayTable:
 #: Tables kept across grids with identical occupancy (a world loaded again reuses its table).
 _TABLES: "OrderedDict[tuple, RayTable]" = OrderedDict()
 #: Bytes of tables kept in _TABLES besides the newest one (peak memory <= 200 MB overall).
-CACHE_BYTES = 80_000_000
+CACHE_BYTES = 40_000_000
 
 
 def ray_table(grid, n_bins: int = 360, max_range: float = 5.0, max_bytes: int = 150_000_000) -> RayTable:
