@@ -112,3 +112,22 @@ def test_ctrl_c_ends_cleanly_with_the_summary_and_the_log(tmp_path):
     assert "interrupted" in out and "Traceback" not in err
     rl = read_log(log)
     assert rl.summary["outcome"] == "interrupted" and len(rl.steps) >= 8
+
+
+def test_odometry_scale_error_stops_short_by_the_closed_form(tmp_path):
+    # Odometry reading 10% long: the robot believes it is at the goal (1.5 m ahead) when it has truly
+    # gone 1.5 / 1.1 m (to within the 0.1 m goal tolerance, which is also stretched by 1.1).
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.sim.runner import Simulation
+    from difnav_cli.sim.world import load_world
+
+    text = Path(TINY).read_text() + "\nodometry:\n  scale_error: 0.1\n"
+    world_file = tmp_path / "drift.yaml"
+    world_file.write_text(text)
+    sim = Simulation.create(load_world(world_file), load_rulebase("rules/paper.yaml"), seed=0)
+    while not sim.done:
+        sim.step()
+    assert sim.outcome == "goal"
+    true_x = sim.body.pose.x
+    assert 1.4 / 1.1 - 0.01 <= true_x <= 1.5 / 1.1 + 0.01
+    assert sim.odometry.pose.x == pytest.approx(true_x * 1.1, abs=1e-6)

@@ -32,6 +32,10 @@ Every diagnostic prints as ``path:line:col: severity[CODE]: message``. Codes are
 | E110 | error   | a controller parameter block that no table gives a covariance |
 | E111 | error   | implausible limit (v_max or w_max above the Pioneer's own, d_stop >= d_slow, ...) |
 | W112 | warning | a controller speed above the robot's v_max (it will be clipped) |
+| E201 | error   | world: bad obstacle or ASCII map |
+| E202 | error   | world: start or goal outside the grid, inside an obstacle or closer to one than the robot radius |
+| E203 | error   | world: no collision-free path for the robot's radius from start to goal |
+| W204 | warning | world: the ASCII map has no obstacle cell |
 
 Warnings fail ``difnav rules check`` only with ``--strict``.
 """

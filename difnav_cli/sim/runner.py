@@ -18,7 +18,7 @@ from difnav_cli.cycle import ControlCycle
 from difnav_cli.geometry import Pose
 from difnav_cli.runlog import record_to_log
 from difnav_cli.sim.indexes import IndexAccumulator, Indexes
-from difnav_cli.sim.kinematics import RobotBody
+from difnav_cli.sim.kinematics import Odometry, RobotBody
 from difnav_cli.sim.sonar_model import SonarModel
 
 #: Outcomes of an episode and the CLI exit code of each.
@@ -55,11 +55,13 @@ class Simulation:
     """A steppable episode. Build with ``Simulation.create(world, rulebase, seed=...)``."""
 
     def __init__(self, world, cycle: ControlCycle, sonar: SonarModel, body: RobotBody, robot_radius: float,
-                 period: float, max_time: float, keep_samples: bool = True):
+                 period: float, max_time: float, keep_samples: bool = True, odometry: Odometry | None = None):
         self.world = world
         self.cycle = cycle
         self.sonar = sonar
         self.body = body
+        # The controllers see the odometry pose (the world's drift, if any); indexes use the true pose.
+        self.odometry = odometry if odometry is not None else Odometry(body.pose)
         self.radius = robot_radius
         self.period = period
         self.max_time = max_time
@@ -81,8 +83,10 @@ class Simulation:
         cycle = ControlCycle.from_rulebase(rulebase)
         sonar = SonarModel(world.grid, world.sonar, rng, sonar=rulebase.sonar, ideal=ideal_sonar)
         body = RobotBody(world.start, rulebase.robot)
+        odometry = Odometry(world.start, world.odometry, rng)
         limit = max_time if max_time is not None else world.time_limit
-        return cls(world, cycle, sonar, body, rulebase.robot.radius, rulebase.robot.period, limit, keep_samples)
+        return cls(world, cycle, sonar, body, rulebase.robot.radius, rulebase.robot.period, limit, keep_samples,
+                   odometry)
 
     @property
     def done(self) -> bool:
@@ -92,7 +96,7 @@ class Simulation:
         """Run one control period; sets ``outcome`` when the episode ends."""
         pose = self.body.pose
         ranges = self.sonar.read(pose).tolist()  # plain floats: numpy scalars slow the cycle down
-        rec = self.cycle.step(ranges, pose, self.world.goal)
+        rec = self.cycle.step(ranges, self.odometry.pose, self.world.goal)
         clearance = self.world.grid.clearance(pose.x, pose.y) - self.radius
         self.min_clearance = min(self.min_clearance, clearance)
         sample = Sample(self.t, pose, ranges, clearance, rec)
@@ -108,7 +112,7 @@ class Simulation:
         if self.t >= self.max_time - 1e-9:
             self.outcome = "timeout"
             return sample
-        self.body.step(rec.command[0], rec.command[1], self.period)
+        self.odometry.update(self.body.step(rec.command[0], rec.command[1], self.period))
         self.t += self.period
         return sample
 
