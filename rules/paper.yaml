@@ -123,6 +123,9 @@ controllers:
     v_w: 0.25           # m/s, > 0, at most robot.v_max: speed along the wall
     k_th: 1.0           # 1/s, > 0: heading gain on tanh(th~)
     k_d: 2.0            # 1/m^2, > 0: distance-error gain
+    between_walls: centre  # centre | d_ref: with a wall line on both sides, hold min(d_ref, half their spacing)
+                        #   from the nearer (centre), or d_ref (SPEC §6 literal; weaves in a corridor narrower
+                        #   than 2 d_ref as the nearer side flips). docs/TUNING.md
 
 # Fusion of the four proposals (SPEC §5): type is a registered strategy (dif, the paper's decentralised
 # information filter, or an alternative of SPEC §8); the other keys are that strategy's parameters.

@@ -15,6 +15,10 @@ class WallFollowingParams:
     v_w: float = param(0.25, unit="m/s", gt=0.0, doc="speed along the wall")
     k_th: float = param(1.0, unit="1/s", gt=0.0, doc="heading gain on tanh(th~)")
     k_d: float = param(2.0, unit="1/m^2", gt=0.0, doc="distance-error gain")
+    between_walls: str = param("centre", choices=("centre", "d_ref"),
+                               doc="with a wall line on both sides: hold min(d_ref, half their spacing) from the "
+                                   "nearer (centre), or d_ref (SPEC §6 literal: in a corridor narrower than 2 d_ref "
+                                   "it pushes off each wall in turn as the nearer side flips)")
 
 
 def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th: float, k_d: float) -> tuple[float, float]:
@@ -33,7 +37,15 @@ def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th:
 
 @CONTROLLERS.register("wall_following")
 class WallFollowing(Controller):
-    """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w."""
+    """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w.
+
+    One measured departure from SPEC §6's literal law, a parameter (``between_walls: d_ref``
+    restores it): with walls on both sides closer than 2 d_ref (the office's 2 m corridors) the
+    literal follower cannot reach d_ref from either; as sonar noise flips the nearer side, the
+    distance term k_d v d~ flips sign (about +-0.3 rad/s), and the robot weaves. Holding
+    min(d_ref, half the spacing) makes that term k_d v (d_l - d_r)/2 whichever side is nearer,
+    continuous across the flip: it centres, as the corridor controller does.
+    """
 
     Params = WallFollowingParams
 
@@ -49,7 +61,12 @@ class WallFollowing(Controller):
             return p.v_w, 0.0
         # the wall angle is the wall's direction seen from the robot: the heading relative to it is -angle
         th_err = -wall.angle
+        d_ref = p.d_ref
+        if right is not None and left is not None and p.between_walls == "centre":
+            half = 0.5 * (left.distance + right.distance)
+            if half < d_ref:
+                d_ref = half
         # wall_following_law, inlined (hot path; tests check the two agree)
         v = p.v_w * math.cos(th_err)
         s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0
-        return v, -p.k_th * math.tanh(th_err) + side * p.k_d * v * (wall.distance - p.d_ref) * s
+        return v, -p.k_th * math.tanh(th_err) + side * p.k_d * v * (wall.distance - d_ref) * s
