@@ -105,6 +105,8 @@ controllers:
     v_c: 0.3            # m/s, > 0, at most robot.v_max: cruise speed, v = v_c cos(th~)
     k_th: 1.0           # 1/s, > 0: heading gain, w = -k_th tanh(th~) - ...
     k_x: 2.0            # 1/m^2, > 0: lateral-offset gain
+    goal_radius: 2.0    # m, >= 0: closer than this to the goal, align with the line to the goal instead of the
+                        #   corridor axis and drive to it; 0 = never (SPEC §6 literal). docs/TUNING.md
   point_to_point:
     type: point_to_point
     k_rho: 3.0          # 1/m, > 0: distance gain, v = v_max tanh(k_rho rho) cos(alpha) (full speed to ~0.5 m)
@@ -126,6 +128,9 @@ controllers:
     between_walls: centre  # centre | d_ref: with a wall line on both sides, hold min(d_ref, half their spacing)
                         #   from the nearer (centre), or d_ref (SPEC §6 literal; weaves in a corridor narrower
                         #   than 2 d_ref as the nearer side flips). docs/TUNING.md
+    goal_radius: 2.0    # m, >= 0: closer than this to the goal, align with the line to the goal instead of the
+                        #   wall and drive to it; 0 = never (SPEC §6 literal: a goal 1 m from two walls is
+                        #   circled at d_ref until the time limit). docs/TUNING.md
 
 # Fusion of the four proposals (SPEC §5): type is a registered strategy (dif, the paper's decentralised
 # information filter, or an alternative of SPEC §8); the other keys are that strategy's parameters.

@@ -1,5 +1,6 @@
 """Measured departures from SPEC §6's literal laws, each behind a parameter that restores SPEC:
-wall following between two walls (``between_walls``). Hand values and closed-loop convergence with exact unicycle motion."""
+wall following between two walls (``between_walls``) and the goal handover of the wall-guided
+controllers (``goal_radius``). Hand values and closed-loop convergence with exact unicycle motion."""
 
 from __future__ import annotations
 
@@ -54,3 +55,34 @@ def test_between_walls_follower_centres_in_a_narrow_corridor(y0, th0):
         pose = unicycle(pose, v, w, 0.1)
         assert abs(pose.y) < 1.0 - ROBOT.radius
     assert abs(pose.y) < 0.01 and abs(pose.theta) < 0.01
+
+
+# --- goal handover ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name, v0", [("wall_following", 0.25), ("corridor", 0.3)])
+def test_goal_handover_by_hand(name, v0):
+    c = make(name, goal_radius=2.0)
+    wall = open_features(left=WallEstimate(1.0, 0.0))
+    # goal 1 m ahead and 1 m left: bearing error pi/4 -> v = v0 cos(pi/4), w = k_th tanh(pi/4)
+    v, w = c.propose(situation(wall, Pose(0.0, 0.0, 0.0), goal=(1.0, 1.0)))
+    assert v == pytest.approx(v0 * math.cos(math.pi / 4)) and w == pytest.approx(math.tanh(math.pi / 4))
+    # beyond the radius: the ordinary law (same proposal as with the handover off)
+    far = situation(wall, Pose(0.0, 0.0, 0.0), goal=(3.0, 0.0))
+    assert c.propose(far) == make(name).propose(far)
+
+
+@SETTINGS
+@given(name=st.sampled_from(["wall_following", "corridor"]), r0=st.floats(0.2, 1.9),
+       bearing=st.floats(-math.pi, math.pi), theta=st.floats(-math.pi, math.pi))
+def test_goal_handover_reaches_the_goal(name, r0, bearing, theta):
+    # rho' = -v0 cos^2(th~) < 0 unless the goal is abeam: the robot ends within the goal tolerance
+    c = make(name, goal_radius=2.0)
+    pose = Pose(r0 * math.cos(bearing), r0 * math.sin(bearing), theta)
+    f = open_features(left=WallEstimate(1.0, 0.0))
+    for _ in range(600):  # 60 s
+        if math.hypot(pose.x, pose.y) < ROBOT.goal_tolerance:
+            break
+        v, w = c.propose(situation(f, pose, goal=(0.0, 0.0)))
+        pose = unicycle(pose, v, w, 0.1)
+        assert math.hypot(pose.x, pose.y) < 2.0  # stays inside the handover disc
+    assert math.hypot(pose.x, pose.y) < ROBOT.goal_tolerance

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
+from difnav_cli.controllers.wall_following import goal_heading_error
 
 
 @dataclass(frozen=True)
@@ -14,6 +15,9 @@ class CorridorParams:
     v_c: float = param(0.3, unit="m/s", gt=0.0, doc="cruise speed along the corridor: v = v_c cos(th~)")
     k_th: float = param(1.0, unit="1/s", gt=0.0, doc="heading gain on tanh(th~)")
     k_x: float = param(2.0, unit="1/m^2", gt=0.0, doc="lateral-offset gain")
+    goal_radius: float = param(0.0, unit="m", ge=0.0,
+                               doc="closer than this to the goal, align with the line to the goal instead of the "
+                                   "corridor axis (x~ = 0, th~ = -bearing error); 0 = never (SPEC §6 literal)")
 
 
 def corridor_law(x_err: float, th_err: float, v_c: float, k_th: float, k_x: float) -> tuple[float, float]:
@@ -49,6 +53,11 @@ class Corridor(Controller):
         f = situation.features
         left, right = f.left_wall, f.right_wall
         p = self.params
+        if p.goal_radius > 0.0:
+            th_goal = goal_heading_error(situation, p.goal_radius)
+            if th_goal is not None:  # hand over near the goal (see wall_following.goal_heading_error)
+                v = p.v_c * math.cos(th_goal)
+                return v, -p.k_th * math.tanh(th_goal)
         if left is not None and right is not None:
             x_err = 0.5 * (right.distance - left.distance)
             th_err = -0.5 * (left.angle + right.angle)

@@ -19,6 +19,9 @@ class WallFollowingParams:
                                doc="with a wall line on both sides: hold min(d_ref, half their spacing) from the "
                                    "nearer (centre), or d_ref (SPEC §6 literal: in a corridor narrower than 2 d_ref "
                                    "it pushes off each wall in turn as the nearer side flips)")
+    goal_radius: float = param(0.0, unit="m", ge=0.0,
+                               doc="closer than this to the goal, align with the line to the goal instead of the wall "
+                                   "(d~ = 0, th~ = -bearing error); 0 = never (SPEC §6 literal)")
 
 
 def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th: float, k_d: float) -> tuple[float, float]:
@@ -35,6 +38,20 @@ def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th:
     return v, w
 
 
+def goal_heading_error(situation: Situation, radius: float) -> float | None:
+    """Heading relative to the line to the goal (rad, = -bearing error), or None beyond ``radius`` (m).
+
+    Used by the wall-guided controllers to hand over near the goal: aligned with that line at offset
+    0, their own law v = v0 cos(th~), w = -k_th tanh(th~) drives to the goal (rho' = -v0 cos^2(th~)).
+    """
+    pose = situation.pose
+    dx = situation.goal[0] - pose.x
+    dy = situation.goal[1] - pose.y
+    if dx * dx + dy * dy >= radius * radius:
+        return None
+    return -math.remainder(math.atan2(dy, dx) - pose.theta, 2.0 * math.pi)
+
+
 @CONTROLLERS.register("wall_following")
 class WallFollowing(Controller):
     """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w.
@@ -45,6 +62,11 @@ class WallFollowing(Controller):
     distance term k_d v d~ flips sign (about +-0.3 rad/s), and the robot weaves. Holding
     min(d_ref, half the spacing) makes that term k_d v (d_l - d_r)/2 whichever side is nearer,
     continuous across the flip: it centres, as the corridor controller does.
+
+    A second, ``goal_radius`` (0 restores SPEC): the supervisor trusts wall following wherever the
+    nearer side is within about 1.5 m, so a goal 1 m from two walls (open_room) was circled at d_ref
+    until the time limit. Within goal_radius of the goal the follower aligns with the line to the
+    goal instead of the wall and drives to it.
     """
 
     Params = WallFollowingParams
@@ -53,6 +75,11 @@ class WallFollowing(Controller):
         f = situation.features
         left, right = f.left_wall, f.right_wall
         p = self.params
+        if p.goal_radius > 0.0:
+            th_goal = goal_heading_error(situation, p.goal_radius)
+            if th_goal is not None:
+                v = p.v_w * math.cos(th_goal)
+                return v, -p.k_th * math.tanh(th_goal)
         if left is not None and (right is None or left.distance <= right.distance):
             wall, side = left, 1
         elif right is not None:
