@@ -232,3 +232,16 @@ def test_malformed_goal_is_exit_2_with_a_clear_message(goal):
     r = difnav_run("--robot", "socket://127.0.0.1:1", "--goal", goal, "--no-live")
     assert r.exit_code == 2
     assert_one_line_error(r.stderr, "--goal expects X,Y", f"'{goal}'")
+
+
+def test_busy_port_is_one_line_naming_it_exit_2():
+    from difnav_cli.robot.link import RobotLink
+
+    srv = serve("pty")
+    try:
+        with RobotLink(srv.url, sync_timeout=0.5):          # another client holds the robot's port
+            r = difnav_run("--robot", srv.url, "--goal", "1,0", "--no-live")
+        assert r.exit_code == 2
+        assert_one_line_error(r.stderr, f"'{srv.url}'", "busy")
+    finally:
+        srv.stop()

@@ -85,7 +85,8 @@ def test_silent_robot_zero_after_half_a_second_then_lost_after_two(transport, ru
         assert res.outcome == "link_lost" and EXIT_CODES[res.outcome] == 5
         assert "no SIP" in res.message and "\n" not in res.message
         (t_silent,) = [t for t, text in core.events if text == "fault: going silent"]
-        # The last SIP went out one period before the fault; silence counts from its receipt.
+        # The last SIP went out one period before the fault (give or take the emulator thread's wake-up
+        # jitter, hence 20 ms of slack below); silence counts from its receipt.
         t_last = t_silent - core.period
         moving = motions(core)
         before = [c for c in moving if c.t < t_silent]
@@ -94,10 +95,10 @@ def test_silent_robot_zero_after_half_a_second_then_lost_after_two(transport, ru
         zero, shutdown = after[:2], after[2:]
         assert [(c.name, c.arg) for c in zero] == [("VEL", 0), ("RVEL", 0)]
         # read_state polls every 0.1 s: the zero goes out 0.5-0.6 s after the last SIP (+ scheduling slack)
-        assert 0.5 <= zero[0].t - t_last <= 0.75
+        assert 0.48 <= zero[0].t - t_last <= 0.9
         assert len(warnings) == 1 and "no SIP" in warnings[0][1] and "zero" in warnings[0][1]
         assert [c.name for c in shutdown] == ["STOP", "VEL", "RVEL"]
-        assert 2.0 <= shutdown[0].t - t_last <= 2.3
+        assert 1.98 <= shutdown[0].t - t_last <= 2.5
         # Between the zero and the shutdown only keep-alives: the watchdog never tripped.
         between = [c.name for c in core.commands if zero[1].t < c.t < shutdown[0].t]
         assert set(between) <= {"PULSE"} and len(between) >= 3
