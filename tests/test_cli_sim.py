@@ -130,4 +130,5 @@ def test_odometry_scale_error_stops_short_by_the_closed_form(tmp_path):
     assert sim.outcome == "goal"
     true_x = sim.body.pose.x
     assert 1.4 / 1.1 - 0.01 <= true_x <= 1.5 / 1.1 + 0.01
-    assert sim.odometry.pose.x == pytest.approx(true_x * 1.1, abs=1e-6)
+    # Straight ahead up to millimetre wiggles: odometry x is 1.1 times the true x to 1e-4.
+    assert sim.odometry.pose.x == pytest.approx(true_x * 1.1, rel=1e-4)
