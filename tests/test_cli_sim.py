@@ -97,8 +97,10 @@ def test_report_on_a_log_cut_mid_line(tmp_path):
     assert "incomplete" in res.output and "truncated" in res.output
 
 
-def test_ctrl_c_ends_cleanly_with_the_summary_and_the_log(tmp_path):
-    # Real-time pacing, interrupted after a second: exit 130, summary printed, log ends with a summary.
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_ends_cleanly_with_the_summary_and_the_log(tmp_path, sig, code):
+    # Real-time pacing, interrupted after a second: exit 130 (143 for SIGTERM), summary printed, the
+    # log ends with a summary record.
     log = tmp_path / "run.jsonl"
     proc = subprocess.Popen([sys.executable, "-m", "difnav_cli", "sim", "--world", "worlds/short.yaml", "--no-live",
                              "--log", str(log)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -106,9 +108,9 @@ def test_ctrl_c_ends_cleanly_with_the_summary_and_the_log(tmp_path):
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 10):
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=30)
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert "interrupted" in out and "Traceback" not in err
     rl = read_log(log)
     assert rl.summary["outcome"] == "interrupted" and len(rl.steps) >= 8

@@ -200,7 +200,7 @@ def test_signal_stops_the_robot_and_closes(sig, transport, tmp_path):
         assert wait_for(lambda: any(c.name == "VEL" and c.arg >= 100 for c in core.commands), timeout=15)
         proc.send_signal(sig)
         out, err = proc.communicate(timeout=10)
-        assert proc.returncode == 130, err
+        assert proc.returncode == (130 if sig == signal.SIGINT else 143), err
         assert "Traceback" not in err and "outcome: interrupted" in out
         assert_stopped_and_closed(core, session_zeroed=False)
         rl = read_log(log)

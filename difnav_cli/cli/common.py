@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
 from pathlib import Path
 from typing import Iterator
@@ -35,6 +36,32 @@ def cli_errors() -> Iterator[None]:
     except UnknownName as exc:  # e.g. --fusion diff: a usage error with a suggestion
         err_console.print(f"difnav: error: {exc}", markup=False)
         raise typer.Exit(EXIT_USAGE)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
+
+
+class SigtermAsInterrupt:
+    """Within the block SIGTERM raises ``Terminated``; ``exit_code(default)`` is then 143 (128 + 15)."""
+
+    def __init__(self) -> None:
+        self.terminated = False
+        self._old = None
+
+    def _handler(self, signum, frame):  # noqa: ARG002
+        self.terminated = True
+        raise Terminated()
+
+    def __enter__(self) -> "SigtermAsInterrupt":
+        self._old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGTERM, self._old)
+
+    def exit_code(self, code: int) -> int:
+        return 143 if self.terminated else code
 
 
 def default_rules_path() -> Path:

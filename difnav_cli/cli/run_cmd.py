@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import signal
 from pathlib import Path
 from typing import Optional
 
@@ -12,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import cli_errors, default_rules_path, err_console
+from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path, err_console
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
 
@@ -32,14 +31,6 @@ def _parse_goal(text: str) -> tuple[float, float]:
     return (x, y)
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread so the link's shutdown runs like on Ctrl-C."""
-
-
-def _on_sigterm(signum, frame):  # noqa: ARG001
-    raise _Terminated()
-
-
 def run(
     robot: str = typer.Option(..., "--robot", help="Serial device (/dev/ttyS0, /dev/ttyUSB0, a pty) or a pyserial URL "
                               "(socket://127.0.0.1:8101 for MobileSim or `difnav emulate`, rfc2217://host:port)."),
@@ -56,7 +47,7 @@ def run(
     """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
 
     Every exit path (goal, Ctrl-C, SIGTERM, link loss, error) commands zero velocity and closes the robot.
-    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost, 130 interrupted, 1 invalid files, 2 usage/port errors.
+    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/port errors.
     """
     from dataclasses import replace
 
@@ -76,7 +67,7 @@ def run(
         cycle = ControlCycle.from_rulebase(rb)
         link = RobotLink(robot, baud, max_range=rb.sonar.max_range, host_baud=host_baud)
         writer = RunLogWriter(log) if log else None
-    old = signal.signal(signal.SIGTERM, _on_sigterm)
+    sigterm = SigtermAsInterrupt().__enter__()
     steps = []
     try:
         if writer:
@@ -117,7 +108,7 @@ def run(
                 plot_run(plot, None, steps, title=f"live session: {result.outcome}")
                 console.print(f"plot: {plot}")
     finally:
-        signal.signal(signal.SIGTERM, old)
+        sigterm.__exit__()
         if writer:
             writer.close()
-    raise typer.Exit(EXIT_CODES[result.outcome])
+    raise typer.Exit(sigterm.exit_code(EXIT_CODES[result.outcome]))

@@ -10,7 +10,7 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import cli_errors, default_rules_path
+from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path
 from difnav_cli.cli.live import LiveView, summary_table
 
 
@@ -32,7 +32,7 @@ def sim(
 ) -> None:
     """Simulate the robot in WORLD under a rule base and report the paper's indexes (Table 3).
 
-    Exit codes: 0 goal reached, 3 collision, 4 time limit, 130 interrupted (Ctrl-C), 1 invalid files, 2 usage/I-O.
+    Exit codes: 0 goal reached, 3 collision, 4 time limit, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/I-O.
     """
     from difnav_cli.config.rulebase import load_rulebase
     from difnav_cli.runlog import RunLogWriter
@@ -54,7 +54,7 @@ def sim(
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
                           max_time=simulation.max_time, controllers=list(simulation.cycle.names))
         wall0 = time.monotonic()
-        with LiveView(console, enabled=not no_live) as view:
+        with SigtermAsInterrupt() as sigterm, LiveView(console, enabled=not no_live) as view:
             try:
                 while not simulation.done:
                     s = simulation.step()
@@ -81,4 +81,4 @@ def sim(
     finally:
         if writer:
             writer.close()
-    raise typer.Exit(EXIT_CODES[result.outcome])
+    raise typer.Exit(sigterm.exit_code(EXIT_CODES[result.outcome]))
