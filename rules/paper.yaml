@@ -136,6 +136,9 @@ controllers:
 # information filter, or an alternative of SPEC §8); the other keys are that strategy's parameters.
 fusion:
   type: dif
-  q_v: 0.02             # v_max^2, > 0: process-noise variance of the v channel's random walk
-  q_w: 0.02             # w_max^2, > 0: process-noise variance of the w channel's random walk
+  q_v: 1.0              # v_max^2, > 0: process-noise variance of the v channel's random walk. SPEC §5's 0.02
+                        #   (q S = 2 with one TS and three TB: pole 0.27) leaves the all-TB case (pole 0.97,
+                        #   ~3 s) coasting on a stale command; 1.0: poles 0.0098 (TS + 3 TB), 0.82 (all TB,
+                        #   ~0.5 s). docs/TUNING.md
+  q_w: 1.0              # w_max^2, > 0: process-noise variance of the w channel's random walk (as q_v)
   prior_information: 1.0e-6  # 1/v_max^2, > 0: initial information Y(0) of both channels
