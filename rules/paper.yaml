@@ -122,7 +122,8 @@ controllers:
   wall_following:
     type: wall_following
     d_ref: 1.5          # m, > 0: distance held from the nearer wall (1.5 m hands over to point-to-point)
-    v_w: 0.25           # m/s, > 0, at most robot.v_max: speed along the wall
+    v_w: 0.3            # m/s, > 0, at most robot.v_max: speed along the wall (SPEC's 0.25 dragged the fused
+                        #   speed to ~0.275 m/s in corridors, where wall following shares the trust). docs/TUNING.md
     k_th: 1.0           # 1/s, > 0: heading gain on tanh(th~)
     k_d: 2.0            # 1/m^2, > 0: distance-error gain
     between_walls: centre  # centre | d_ref: with a wall line on both sides, hold min(d_ref, half their spacing)
