@@ -122,8 +122,12 @@ controllers:
     widen: 1            # sonars, integer 0..3: a direction is as free as the least range over it and this many
                         #   neighbouring front sonars each side (the body is 0.5 m wide); 0 = its own sonar
                         #   only (SPEC §6 literal: steered through a single free beam at the box corner)
-    slow_on: direction  # direction | d_min: the distance that sets the speed, the chosen direction's (widened)
-                        #   range, or d_min (SPEC §6 literal: stalls beside an obstacle not in the way)
+    slow_on: direction  # direction | d_min: the distance that sets the speed, the chosen direction's freeness
+                        #   (see free_on), or d_min (SPEC §6 literal: stalls beside an obstacle not in the way)
+    free_on: path       # range | path: how free a direction is, its widened sonar range (widen above), or the
+                        #   body's free travel along it before it meets a front sonar's hit point (catches a
+                        #   wall end at +-30 deg in the body's way, which a widened range misses). docs/TUNING.md
+    path_margin: 0.05   # m, >= 0: free_on path takes the body as a disc of radius robot.radius + path_margin
   wall_following:
     type: wall_following
     d_ref: 1.5          # m, > 0: distance held from the nearer wall (1.5 m hands over to point-to-point)

@@ -86,3 +86,78 @@ def test_goal_handover_reaches_the_goal(name, r0, bearing, theta):
         pose = unicycle(pose, v, w, 0.1)
         assert math.hypot(pose.x, pose.y) < 2.0  # stays inside the handover disc
     assert math.hypot(pose.x, pose.y) < ROBOT.goal_tolerance
+
+
+# --- obstacle avoidance: how free a direction is (free_on) ------------------------------------------
+
+def test_free_on_path_avoids_a_wall_end_the_widened_range_misses():
+    # one hit: sonar 2 (+30 deg, at (0.148, 0.078) m) reads 0.25 m -> point (0.3645, 0.2030), at
+    # 0.4172 m and 29.1 deg from the centre. A disc of radius 0.30 along direction d meets it iff
+    # 0.4172 |sin(29.1 deg - d)| < 0.30, i.e. |29.1 deg - d| < 46.0 deg: -10..+50 deg are blocked.
+    r = [MAX] * 16
+    r[2] = 0.25
+    f = extract_features(r, MAX)
+    goal = (10.0, 0.0)
+    # widened ranges: -10 deg (sonars 3, 4, 5) reads 5 m: chosen, at full speed, on a collision course
+    v, w = make("obstacle_avoidance").propose(situation(f, goal=goal))
+    assert w == pytest.approx(math.radians(-10)) and v == pytest.approx(0.3 * math.cos(math.radians(10)))
+    # free travel: -30 deg is the free direction nearest the goal (score 2 - 0.5 * 30 deg)
+    v, w = make("obstacle_avoidance", free_on="path").propose(situation(f, goal=goal))
+    assert w == pytest.approx(math.radians(-30)) and v == pytest.approx(0.3 * math.cos(math.radians(30)))
+
+
+def test_path_gap_by_hand():
+    from difnav_cli.controllers.obstacle_avoidance import path_gap
+
+    r = [MAX] * 8
+    r[2] = 0.25
+    px, py = 0.148 + 0.25 * math.cos(math.radians(30)), 0.078 + 0.25 * math.sin(math.radians(30))
+    d = math.radians(-10)
+    along = px * math.cos(d) + py * math.sin(d)
+    lat = py * math.cos(d) - px * math.sin(d)
+    assert lat == pytest.approx(0.2632, abs=1e-4)
+    assert path_gap(r, d, 0.30) == pytest.approx(along - math.sqrt(0.09 - lat * lat))  # 0.180 m
+    assert path_gap(r, math.radians(-30), 0.30) > 4.0  # only the far 5 m readings are in the way
+    # nothing seen in the strip straight ahead (the +-10 deg beams at 5 m are 0.9 m off the axis)
+    assert path_gap([MAX] * 8, 0.0, 0.30) == math.inf
+
+
+@SETTINGS
+@given(r=st.lists(st.floats(0.1, 5.0), min_size=8, max_size=8), d=st.floats(-math.pi / 2, math.pi / 2),
+       h=st.floats(0.1, 0.5))
+def test_path_gap_is_the_free_travel_of_the_disc(r, d, h):
+    from difnav_cli.controllers.obstacle_avoidance import path_gap
+    from difnav_cli.sensing.sonar import SONAR_POSES
+
+    gap = path_gap(r, d, h)
+    assert gap >= 0.0
+    u = (math.cos(d), math.sin(d))
+    hits = [(x + ri * math.cos(a), y + ri * math.sin(a)) for ri, (x, y, a) in zip(r, SONAR_POSES[:8])]
+    ahead = [p for p in hits if p[0] * u[0] + p[1] * u[1] > 0.0]
+    if gap == math.inf:  # no hit ahead lies in the disc's swept strip
+        assert all(abs(py * u[0] - px * u[1]) >= h for px, py in ahead)
+    elif gap > 0.0:
+        # the disc slides the whole gap without covering a hit point ahead of its start...
+        for k in range(21):
+            t = gap * k / 20
+            for px, py in ahead:
+                assert math.hypot(px - t * u[0], py - t * u[1]) >= h - 1e-9
+        # ...and at the end of it touches one
+        assert min(math.hypot(px - gap * u[0], py - gap * u[1]) for px, py in ahead) == pytest.approx(h, abs=1e-9)
+
+
+@SETTINGS
+@given(r=st.lists(st.floats(0.1, 5.0), min_size=8, max_size=8), gx=st.floats(-5, 5), gy=st.floats(-5, 5))
+def test_free_on_path_propose_agrees_with_path_gap(r, gx, gy):
+    # the controller's precomputed table gives the same choice as scoring with path_gap directly
+    from difnav_cli.controllers.obstacle_avoidance import _DIRECTIONS, path_gap, speed_factor
+
+    ranges = tuple(r) + (MAX,) * 8
+    f = open_features(ranges, d_min=min(r[1:7]))
+    v, w = make("obstacle_avoidance", free_on="path").propose(situation(f, goal=(gx, gy)))
+    bearing = math.atan2(gy, gx)
+    scored = [(min(path_gap(r, d, 0.30), 2.0) - 0.5 * abs(d - bearing), d, c) for d, c in _DIRECTIONS]
+    best = max(s for s, _, _ in scored)
+    near = [(d, c) for s, d, c in scored if s > best - 1e-9]
+    assert any(w == pytest.approx(d) and v == pytest.approx(
+        0.3 * speed_factor(path_gap(r, d, 0.30), 0.6, 0.25) * max(0.2, c), abs=1e-9) for d, c in near)

@@ -24,12 +24,20 @@ class ObstacleAvoidanceParams:
                        doc="a direction is as free as the least range over it and this many neighbouring front "
                            "sonars each side (the body is 0.5 m wide); 0 = its own sonar only")
     slow_on: str = param("direction", choices=("direction", "d_min"),
-                         doc="distance that sets the speed: the chosen direction's (widened) range, or d_min "
-                             "(the least frontal reading; stalls beside an obstacle that is not in the way)")
+                         doc="distance that sets the speed: the chosen direction's freeness (see free_on), or "
+                             "d_min (the least frontal reading; stalls beside an obstacle that is not in the way)")
+    free_on: str = param("range", choices=("range", "path"),
+                         doc="how free a direction is: its (widened) sonar range, or path, the free travel of "
+                             "the body along it before it meets a front sonar's hit point (sees an obstacle at "
+                             "+-30 deg, 0.25 m away, in the body's way, which a widened range misses)")
+    path_margin: float = param(0.05, unit="m", ge=0.0,
+                               doc="free_on path: the body is taken as a disc of radius robot.radius + this")
 
 
 #: Axis direction (rad) and its cosine for each front sonar 0..7 (+90 .. -90 deg), in ring order.
 _DIRECTIONS = tuple((SONAR_POSES[i][2], math.cos(SONAR_POSES[i][2])) for i in FRONT)
+_DIRECTION_ANGLES = tuple(d for d, _ in _DIRECTIONS)
+_EIGHT = tuple(range(len(FRONT)))
 assert FRONT == tuple(range(len(FRONT)))  # propose() zips the ring's first sonars with _DIRECTIONS
 
 
@@ -40,6 +48,71 @@ def speed_factor(d: float, d_slow: float, d_stop: float) -> float:
     if d <= d_stop:
         return 0.0
     return (d - d_stop) / (d_slow - d_stop)
+
+
+#: (x, y) of each front sonar and the unit vector of its axis, robot frame (m).
+_FRONT_GEOM = tuple((SONAR_POSES[i][0], SONAR_POSES[i][1], math.cos(SONAR_POSES[i][2]), math.sin(SONAR_POSES[i][2]))
+                    for i in FRONT)
+
+
+def path_gap(ranges, direction: float, half_width: float) -> float:
+    """Free travel (m, >= 0) of a disc of radius ``half_width`` centred on the robot's centre of
+    rotation moving along ``direction`` (rad, robot frame) before it touches a front sonar's hit
+    point (the point on the sonar's axis at its range). Hits off the disc's swept strip, or behind
+    the centre, are not in the way; none in the way gives inf.
+
+    A hit at (along, lateral) in the direction's frame with |lateral| < h is touched after
+    along - sqrt(h^2 - lateral^2).
+    """
+    c, s = math.cos(direction), math.sin(direction)
+    h2 = half_width * half_width
+    best = math.inf
+    for r, (x, y, ca, sa) in zip(ranges, _FRONT_GEOM):
+        px = x + r * ca
+        py = y + r * sa
+        along = px * c + py * s
+        if along <= 0.0:
+            continue
+        lat = py * c - px * s
+        lat2 = lat * lat
+        if lat2 < h2:
+            gap = along - math.sqrt(h2 - lat2)
+            if gap < best:
+                best = gap
+    return best if best > 0.0 else 0.0
+
+
+def path_table(half_width: float) -> tuple[tuple[tuple[int, float, float, float, float, float, float], ...], ...]:
+    """path_gap precomputed per direction of ``_DIRECTIONS``: for each front sonar that can be in
+    the way, (sonar, along0, along1, lat0, lat1, r_lo, r_hi) with along = along0 + r along1,
+    lat = lat0 + r lat1 (m) and (r_lo, r_hi) the ranges for which its hit is ahead and in the strip."""
+    table = []
+    for direction, _ in _DIRECTIONS:
+        c, s = math.cos(direction), math.sin(direction)
+        rows = []
+        for i, (x, y, ca, sa) in enumerate(_FRONT_GEOM):
+            a0, a1 = x * c + y * s, ca * c + sa * s
+            l0, l1 = y * c - x * s, sa * c - ca * s
+            lo, hi = 0.0, math.inf
+            # |l0 + r l1| < h
+            if abs(l1) < 1e-12:
+                if abs(l0) >= half_width:
+                    continue
+            else:
+                r1, r2 = (-half_width - l0) / l1, (half_width - l0) / l1
+                lo, hi = max(lo, min(r1, r2)), min(hi, max(r1, r2))
+            # a0 + r a1 > 0
+            if abs(a1) < 1e-12:
+                if a0 <= 0.0:
+                    continue
+            elif a1 > 0.0:
+                lo = max(lo, -a0 / a1)
+            else:
+                hi = min(hi, -a0 / a1)
+            if lo < hi:
+                rows.append((i, a0, a1, l0, l1, lo, hi))
+        table.append(tuple(rows))
+    return tuple(table)
 
 
 def erode(r: list[float]) -> list[float]:
@@ -59,10 +132,18 @@ class ObstacleAvoidance(Controller):
     beam beside it, then stalled with d_min < d_stop because of an obstacle at +-50 deg that was
     not in its way, flipping between +-10 deg. Widening each direction by one neighbour on each
     side and slowing on the chosen direction's range gave 20 of 20.
+    ``free_on: path`` (docs/TUNING.md) scores and slows on the body's free travel along each
+    direction instead: the widened range missed a wall end at +30 deg, 0.25 m away, while the
+    robot drove at full speed toward -10 deg and clipped it (open_room).
     Ties go to the first sonar in ring order (left first).
     """
 
     Params = ObstacleAvoidanceParams
+
+    def __init__(self, params, robot):
+        super().__init__(params, robot)
+        self._hw2 = (robot.radius + params.path_margin) ** 2
+        self._table = path_table(robot.radius + params.path_margin) if params.free_on == "path" else ()
 
     def propose(self, situation: Situation) -> tuple[float, float]:
         p = self.params
@@ -71,6 +152,8 @@ class ObstacleAvoidance(Controller):
         bearing = math.remainder(math.atan2(gy - pose.y, gx - pose.x) - pose.theta, _TAU)  # [-pi, pi]
         f = situation.features
         widen = p.widen
+        if p.free_on == "path":
+            return self._propose_path(f, bearing)
         if widen == 1:  # the default: erode() unrolled (hot path)
             r0, r1, r2, r3, r4, r5, r6, r7 = f.ranges[:8]
             a = r0 if r0 < r1 else r1
@@ -99,3 +182,41 @@ class ObstacleAvoidance(Controller):
         m = p.min_speed_factor
         v = self.robot.v_max * k * (best_cos if best_cos > m else m)
         return v, p.k_w * best_dir
+
+    def _propose_path(self, f, bearing: float) -> tuple[float, float]:
+        """free_on path: score each direction with its path_gap (from the precomputed table).
+
+        Directions are visited from the goal's outward, and the scan stops once even a free
+        direction (score range_cap - goal_bias |direction - bearing|) cannot beat the best: in open
+        space one or two gaps are computed instead of eight. Ties still go to the first in ring order.
+        """
+        p = self.params
+        rr = f.ranges
+        h2 = self._hw2
+        cap, bias = p.range_cap, p.goal_bias
+        table = self._table
+        best = -math.inf
+        best_j = 8
+        best_r = 0.0
+        pens = [bias * abs(d - bearing) for d in _DIRECTION_ANGLES]
+        for j in sorted(_EIGHT, key=pens.__getitem__):  # stable: equal penalties keep ring order
+            pen = pens[j]
+            if cap - pen < best:
+                break
+            g = math.inf
+            for i, a0, a1, l0, l1, lo, hi in table[j]:
+                r = rr[i]
+                if lo < r < hi:
+                    lat = l0 + r * l1
+                    gap = a0 + r * a1 - math.sqrt(h2 - lat * lat)
+                    if gap < g:
+                        g = gap
+            if g < 0.0:
+                g = 0.0
+            score = (g if g < cap else cap) - pen
+            if score > best or (score == best and j < best_j):
+                best, best_j, best_r = score, j, g
+        direction, c = _DIRECTIONS[best_j]
+        k = speed_factor(best_r if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
+        m = p.min_speed_factor
+        return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
