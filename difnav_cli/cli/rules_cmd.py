@@ -14,18 +14,9 @@ from typing import List, Optional
 
 import typer
 
-from difnav_cli.config.diagnostics import ConfigError, Diagnostic
+from difnav_cli.cli.common import cli_errors
+from difnav_cli.config.diagnostics import Diagnostic
 from difnav_cli.errors import DifnavError
-
-
-def _fail(exc: Exception) -> typer.Exit:
-    """Print a library error (one line per diagnostic) on stderr and return the Exit to raise."""
-    if isinstance(exc, ConfigError):
-        for d in exc.diagnostics:
-            typer.echo(d.format(), err=True)
-        return typer.Exit(1)
-    typer.echo(f"error: {exc}", err=True)
-    return typer.Exit(getattr(exc, "exit_code", 2))
 
 
 def check(files: List[Path], strict: bool = False, fmt: str = "text") -> int:
@@ -287,10 +278,8 @@ def register(app: typer.Typer) -> None:
     @rules.command("show")
     def show_cmd(file: Path = typer.Argument(..., help="Rule-base file.", show_default=False)) -> None:
         """Show the membership functions and the rule tables, shaped like the paper's Tables 1 and 2."""
-        try:
+        with cli_errors():
             show(file)
-        except (ConfigError, DifnavError) as exc:
-            raise _fail(exc) from None
 
     @rules.command("eval")
     def eval_cmd(
@@ -309,7 +298,7 @@ def register(app: typer.Typer) -> None:
 
         With --fuse, also fuse the controllers' proposals and show each one's share of v and w.
         """
-        try:
+        with cli_errors():
             if do_fuse or propose or pose or goal:
                 result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps)
             else:
@@ -320,8 +309,6 @@ def register(app: typer.Typer) -> None:
                 _show_eval(result, file)
                 if "fused" in result:
                     _show_fuse(result)
-        except (ConfigError, DifnavError) as exc:
-            raise _fail(exc) from None
 
     @rules.command("schema")
     def schema_cmd() -> None:
