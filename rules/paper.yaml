@@ -119,9 +119,10 @@ controllers:
     range_cap: 2.0      # m, > 0: ranges are capped at this when scoring directions
     goal_bias: 0.5      # 1/rad, >= 0: score = min(range, range_cap) - goal_bias |direction - goal bearing|
     min_speed_factor: 0.2  # 1, 0..1: v is scaled by max(min_speed_factor, cos(direction))
-    widen: 1            # sonars, integer 0..3 (free_on range only): a direction is as free as the least range over it and this many
-                        #   neighbouring front sonars each side (the body is 0.5 m wide); 0 = its own sonar
-                        #   only (SPEC §6 literal: steered through a single free beam at the box corner)
+    widen: 1            # sonars, integer 0..3, used with free_on range only: a direction is as free as the
+                        #   least range over it and this many neighbouring front sonars each side (the body is
+                        #   0.5 m wide); 0 = its own sonar only (SPEC §6 literal: steered through a single free
+                        #   beam at the box corner)
     slow_on: direction  # direction | d_min: the distance that sets the speed, the chosen direction's freeness
                         #   (see free_on), or d_min (SPEC §6 literal: stalls beside an obstacle not in the way)
     free_on: path       # range | path: how free a direction is, its widened sonar range (widen above), or the
