@@ -134,3 +134,9 @@ def test_odometry_scale_error_stops_short_by_the_closed_form(tmp_path):
     assert 1.4 / 1.1 - 0.01 <= true_x <= 1.5 / 1.1 + 0.01
     # Straight ahead up to millimetre wiggles: odometry x is 1.1 times the true x to 1e-4.
     assert sim.odometry.pose.x == pytest.approx(true_x * 1.1, rel=1e-4)
+
+
+@pytest.mark.parametrize("rules", sorted(Path("rules").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_rule_base_drives_the_tiny_world_to_the_goal(rules):
+    res = runner.invoke(app, ["sim", "--world", TINY, "--rules", str(rules), "--fast", "--no-live"])
+    assert res.exit_code == 0, res.output
