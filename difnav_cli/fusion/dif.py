@@ -133,15 +133,18 @@ class DIF(FusionStrategy):
         dv = []
         dw = []
         inf = math.inf
-        for node, (z_v, z_w), r in zip(self.nodes, proposals, R):
+        for (z_v, z_w), r in zip(proposals, R):
             if not 0.0 < r < inf:  # also false for NaN
                 raise ValueError(f"expected covariances > 0 and finite, but got {tuple(R)!r}")
-            yi_v, Yi_v, yi_w, Yi_w = node.update(yp_v, Yp_v, yp_w, Yp_w, z_v, z_w, r * sv, r * sw)
-            # global assimilation: each local filter adds its information beyond the common prediction
-            y_v += yi_v - yp_v
-            y_w += yi_w - yp_w
-            a = Yi_v - Yp_v
-            b = Yi_w - Yp_w
+            # LocalFilter.update inlined (a method call per node costs more than its arithmetic), with
+            # the same operations in the same order, so the sums are bit-identical to the node form:
+            # y_i = y- + z_i / R_i, Y_i = Y- + 1 / R_i, and the global filter adds y_i - y-, Y_i - Y-.
+            r_v = r * sv
+            r_w = r * sw
+            y_v += (yp_v + z_v / r_v) - yp_v
+            y_w += (yp_w + z_w / r_w) - yp_w
+            a = (Yp_v + 1.0 / r_v) - Yp_v
+            b = (Yp_w + 1.0 / r_w) - Yp_w
             Y_v += a
             Y_w += b
             dv.append(a)
@@ -153,7 +156,22 @@ class DIF(FusionStrategy):
         gv.x, gv.Y = v, Y_v
         gw.x, gw.Y = w, Y_w
         iv, iw = 1.0 / Y_v, 1.0 / Y_w
-        return FusionResult(
-            v, w, tuple([a * iv for a in dv]), tuple([b * iw for b in dw]), Yp_v * iv, Yp_w * iw,
-            {"v": {"Y_prior": Yp_v, "Y": Y_v}, "w": {"Y_prior": Yp_w, "Y": Y_w}},
-        )
+        return _fusion_result({
+            "v": v, "w": w, "share_v": tuple([a * iv for a in dv]), "share_w": tuple([b * iw for b in dw]),
+            "prior_share_v": Yp_v * iv, "prior_share_w": Yp_w * iw,
+            "extra": {"v": {"Y_prior": Yp_v, "Y": Y_v}, "w": {"Y_prior": Yp_w, "Y": Y_w}},
+        })
+
+
+def _fusion_result(fields: dict) -> FusionResult:
+    """A FusionResult holding ``fields`` (all of them, by name), built without the frozen dataclass's
+    generated __init__: that sets each of the seven fields with object.__setattr__ and costs about
+    2 us, a tenth of the DIF's share of the control cycle. The object is the same (same class, same
+    instance __dict__, so equality, repr and attribute access are unchanged)."""
+    result = _object_new(FusionResult)
+    _object_setattr(result, "__dict__", fields)
+    return result
+
+
+_object_new = object.__new__
+_object_setattr = object.__setattr__
