@@ -140,3 +140,21 @@ def test_odometry_scale_error_stops_short_by_the_closed_form(tmp_path):
 def test_every_shipped_rule_base_drives_the_tiny_world_to_the_goal(rules):
     res = runner.invoke(app, ["sim", "--world", TINY, "--rules", str(rules), "--fast", "--no-live"])
     assert res.exit_code == 0, res.output
+
+
+def test_plots_of_a_run_and_of_its_log_are_pngs(tmp_path):
+    pytest.importorskip("matplotlib")
+    log, png, png2 = tmp_path / "run.jsonl", tmp_path / "run.png", tmp_path / "report.png"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(log), "--plot", str(png)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["report", str(log), "--plot", str(png2)])
+    assert res.exit_code == 0, res.output
+    for p in (png, png2):
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_plot_to_an_unwritable_place_is_one_line(tmp_path):
+    pytest.importorskip("matplotlib")
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--plot", str(tmp_path / "no" / "dir.png")])
+    assert res.exit_code == 2 and "cannot write the plot" in res.output and "Traceback" not in res.output
