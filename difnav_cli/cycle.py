@@ -22,6 +22,8 @@ from difnav_cli.sensing.features import Features, extract_features
 from difnav_cli.sensing.sonar import SonarHold
 
 _new = tuple.__new__
+_object_new = object.__new__
+_object_setattr = object.__setattr__
 
 
 class SupervisorLike(Protocol):
@@ -122,6 +124,7 @@ class ControlCycle:
                               f"the supervisor covers: {', '.join(sup_names) or '(none)'}", exit_code=1)
         # the supervisor's output order may differ from the controller list: permute once per cycle
         self._perm = None if sup_names == self.names else tuple(sup_names.index(n) for n in self.names)
+        self._proposers = tuple(c.propose for c in self.controllers)  # bound once, not per cycle
         self.fusion = fusion
         fusion.names = self.names
         self.robot = robot
@@ -162,8 +165,11 @@ class ControlCycle:
             R = tuple([float(R[i]) for i in perm])
         elif type(R) is not tuple:
             R = tuple(map(float, R))
-        situation = Situation(f, pose, goal)
-        proposals = tuple([c.propose(situation) for c in self.controllers])
+        # Situation is a frozen dataclass whose generated __init__ (object.__setattr__ per field) costs
+        # three times this; the object is the same (same class, same instance __dict__)
+        situation = _object_new(Situation)
+        _object_setattr(situation, "__dict__", {"features": f, "pose": pose, "goal": goal})
+        proposals = tuple([propose(situation) for propose in self._proposers])
         result = self.fusion.fuse(proposals, R)
         distance = math.hypot(goal[0] - pose.x, goal[1] - pose.y)
         reached = distance < self._tol
