@@ -163,23 +163,26 @@ class OccupancyGrid:
 
         Bilinear interpolation of the cell-centre map, exact in front of a flat axis-aligned wall.
         """
+        # Called every control period (and substep): .item() hands back Python floats and bools,
+        # whose arithmetic costs a fraction of numpy scalars' (the same IEEE operations, same result).
         c = self.clearance_map
+        item = c.item
         r = self.resolution
         h, w = c.shape
         gx = (x - self.origin[0]) / r
         gy = (y - self.origin[1]) / r
         if not (0.0 <= gx < w and 0.0 <= gy < h):
             return 0.0
-        if self.occ[int(gy), int(gx)]:
+        if self.occ.item(int(gy), int(gx)):
             return 0.0
         fx, fy = gx - 0.5, gy - 0.5
         ix, iy = math.floor(fx), math.floor(fy)
         tx, ty = fx - ix, fy - iy
         ix0, iy0 = max(ix, 0), max(iy, 0)
         ix1, iy1 = min(ix + 1, w - 1), min(iy + 1, h - 1)
-        v = ((c[iy0, ix0] * (1 - tx) + c[iy0, ix1] * tx) * (1 - ty)
-             + (c[iy1, ix0] * (1 - tx) + c[iy1, ix1] * tx) * ty)
-        return max(float(v), 0.0)
+        v = ((item(iy0, ix0) * (1 - tx) + item(iy0, ix1) * tx) * (1 - ty)
+             + (item(iy1, ix0) * (1 - tx) + item(iy1, ix1) * tx) * ty)
+        return max(v, 0.0)
 
     @property
     def normals(self) -> tuple[np.ndarray, np.ndarray]:

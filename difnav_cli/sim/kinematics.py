@@ -63,11 +63,20 @@ class RobotBody:
         self.collided = False
         self.min_clearance = math.inf
         self.distance = 0.0  # path length travelled (m)
+        self._pose_key: tuple | None = None
+        self._pose: Pose | None = None
 
     @property
     def pose(self) -> Pose:
         """Current pose; theta wrapped to (-pi, pi]."""
-        return Pose(self.x, self.y, wrap_angle(self.theta))
+        # Read several times per simulated period: the (immutable) Pose is kept while x, y, theta are
+        # the same objects (identity, not ==, so even a sign of zero is never carried over).
+        x, y, th = self.x, self.y, self.theta
+        key = self._pose_key
+        if key is None or key[0] is not x or key[1] is not y or key[2] is not th:
+            self._pose_key = (x, y, th)
+            self._pose = Pose(x, y, wrap_angle(th))
+        return self._pose
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Pose:
         """Advance dt seconds toward the commanded speeds; return the new pose."""
@@ -131,10 +140,18 @@ class Odometry:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._true = start
         self.x, self.y, self.theta = start.x, start.y, start.theta
+        self._pose_key: tuple | None = None
+        self._pose: Pose | None = None
 
     @property
     def pose(self) -> Pose:
-        return Pose(self.x, self.y, wrap_angle(self.theta))
+        # kept while x, y, theta are the same objects (see RobotBody.pose)
+        x, y, th = self.x, self.y, self.theta
+        key = self._pose_key
+        if key is None or key[0] is not x or key[1] is not y or key[2] is not th:
+            self._pose_key = (x, y, th)
+            self._pose = Pose(x, y, wrap_angle(th))
+        return self._pose
 
     def update(self, true_pose: Pose) -> Pose:
         p0, p1 = self._true, true_pose

@@ -161,17 +161,31 @@ class SonarModel:
         hb = int(round(pose.theta * self._per_rad)) % self._nb
         x0, x1, y0, y1 = self._safe
         if x0 <= pose.x <= x1 and y0 <= pose.y <= y1:
-            # rays() inlined: this is the simulation's innermost call
+            # rays() inlined: this is the simulation's innermost call, ~30 numpy calls on 80 elements
+            # where each call's overhead outweighs its work. So: in-place operations, the table code
+            # widened to intp once (a gather with a uint16 index costs about 4x one with intp, and the
+            # code indexes two tables), and the same float operations in the same order as rays().
             fx = self._mfx[hb] + (pose.x - self._ox) * self._inv
             fy = self._mfy[hb] + (pose.y - self._oy) * self._inv
             ix = fx.astype(np.intp)
             iy = fy.astype(np.intp)
-            tb = self.table
-            code = tb.codes[iy * self._w + ix + self._boff[hb]]
-            gi = tb.decode_k[code] + self._b16[hb]
-            fx -= ix
+            fx -= ix  # sub-cell fractions
             fy -= iy
-            t = tb.decode_t[code] + self._gx[gi] * fx + self._gy[gi] * fy + self._gextra[gi]
+            iy *= self._w  # iy becomes the flat table index iy * width + ix + bin offset
+            iy += ix
+            iy += self._boff[hb]
+            tb = self.table
+            code = tb.codes[iy].astype(np.intp)
+            gi = tb.decode_k[code]
+            gi += self._b16[hb]
+            t = tb.decode_t[code]
+            g = self._gx[gi]
+            g *= fx
+            t += g
+            g = self._gy[gi]
+            g *= fy
+            t += g
+            t += self._gextra[gi]
             r = np.minimum.reduce(t.reshape(self._k, self._n), axis=0)
         else:
             r = np.minimum.reduce(self.rays(pose), axis=0)
@@ -191,7 +205,7 @@ class SonarModel:
         ix = fx.astype(np.intp)
         iy = fy.astype(np.intp)
         tb = self.table
-        code = tb.codes[iy * self._w + ix + self._boff[hb]]
+        code = tb.codes[iy * self._w + ix + self._boff[hb]].astype(np.intp)  # see read(): faster gathers
         gi = tb.decode_k[code] + self._b16[hb]
         t = tb.decode_t[code] + self._gx[gi] * (fx - ix) + self._gy[gi] * (fy - iy) + self._gextra[gi]
         r = t.reshape(len(poses), self._k, self._n).min(axis=1)
