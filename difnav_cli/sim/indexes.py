@@ -7,6 +7,7 @@ Computed from samples k = 0..N taken every control period: pose (m, rad), the so
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, asdict
 from typing import Iterable, Sequence
 
@@ -51,6 +52,9 @@ class IndexAccumulator:
 
     def __init__(self, used_sonars: Sequence[int] = USED_SONARS):
         self.used = tuple(used_sonars)
+        # added every control period: itemgetter picks the used sonars in one C call (a generator
+        # expression over them costs several times as much); it returns a bare value for one index
+        self._pick = operator.itemgetter(*self.used) if len(self.used) > 1 else (lambda r: [r[i] for i in self.used])
         self.n = 0
         self.distance = 0.0
         self.turn = 0.0
@@ -73,7 +77,7 @@ class IndexAccumulator:
         self.t = t
         self.n += 1
         if ranges is not None:
-            least = min(ranges[i] for i in self.used)
+            least = min(self._pick(ranges))
             if least < self.least_range:
                 self.least_range = least
         if clearance is not None and clearance < self.least_clearance:
