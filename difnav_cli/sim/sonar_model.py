@@ -72,10 +72,12 @@ class SonarModel:
         self._k = k
         cone = math.radians(self.noise.cone_deg)
         offsets = [cone * ((j + 0.5) / k - 0.5) for j in range(k)]
-        # Ray order: ray j of sonar i at index j * 16 + i (so the cone minimum is over strided blocks).
-        mx = np.array([SONAR_POSES[i][0] for _ in offsets for i in range(n)])
-        my = np.array([SONAR_POSES[i][1] for _ in offsets for i in range(n)])
-        rel = np.array([int(round((SONAR_POSES[i][2] + off) * self._per_rad)) for off in offsets for i in range(n)])
+        # Ray order: ray j of sonar i at index i * k + j, so each cone's minimum is over one contiguous
+        # block of k (np.minimum.reduceat on the flat array costs about half a reduction over an axis).
+        mx = np.array([SONAR_POSES[i][0] for i in range(n) for _ in offsets])
+        my = np.array([SONAR_POSES[i][1] for i in range(n) for _ in offsets])
+        rel = np.array([int(round((SONAR_POSES[i][2] + off) * self._per_rad)) for i in range(n) for off in offsets])
+        self._starts = np.arange(0, n * k, k)
         hb = np.arange(nb)[:, None]
         th = 2.0 * math.pi * hb / nb
         res = grid.resolution
@@ -139,7 +141,7 @@ class SonarModel:
         fx -= ix
         fy -= iy
         t = tb.decode_t[code] + self._gx[gi] * fx + self._gy[gi] * fy + self._gextra[gi]
-        return t.reshape(self._k, self._n)
+        return t.reshape(self._n, self._k).T
 
     def _rays_clipped(self, fx, fy, hb) -> np.ndarray:
         # Near or beyond the grid's edge: origins off the grid see nothing (the world is empty there).
@@ -154,7 +156,7 @@ class SonarModel:
             gi = tb.decode_k[code] + self._b16[hb][inside]
             t[inside] = (tb.decode_t[code] + self._gx[gi] * (fxi - ix) + self._gy[gi] * (fyi - iy)
                          + self._gextra[gi])
-        return t.reshape(self._k, self._n)
+        return t.reshape(self._n, self._k).T
 
     def read(self, pose: Pose) -> np.ndarray:
         """The 16 readings (m) at ``pose``, in sonar order, within [min_range, max_range]."""
@@ -186,7 +188,7 @@ class SonarModel:
             g *= fy
             t += g
             t += self._gextra[gi]
-            r = np.minimum.reduce(t.reshape(self._k, self._n), axis=0)
+            r = np.minimum.reduceat(t, self._starts)
         else:
             r = np.minimum.reduce(self.rays(pose), axis=0)
         if not self.ideal:
@@ -208,7 +210,12 @@ class SonarModel:
         code = tb.codes[iy * self._w + ix + self._boff[hb]].astype(np.intp)  # see read(): faster gathers
         gi = tb.decode_k[code] + self._b16[hb]
         t = tb.decode_t[code] + self._gx[gi] * (fx - ix) + self._gy[gi] * (fy - iy) + self._gextra[gi]
-        r = t.reshape(len(poses), self._k, self._n).min(axis=1)
+        # each cone's minimum: elementwise over its k rays (strided columns); .min(axis=2) over the
+        # short last axis is several times slower
+        t = t.reshape(len(poses), self._n, self._k)
+        r = t[:, :, 0].copy()
+        for j in range(1, self._k):
+            np.minimum(r, t[:, :, j], out=r)
         if not self.ideal:
             r += self._draw(len(poses))
         return np.clip(r, self._lo, self._hi)
