@@ -133,18 +133,16 @@ class DIF(FusionStrategy):
         dv = []
         dw = []
         inf = math.inf
-        for (z_v, z_w), r in zip(proposals, R):
+        for node, (z_v, z_w), r in zip(self.nodes, proposals, R):
             if not 0.0 < r < inf:  # also false for NaN
                 raise ValueError(f"expected covariances > 0 and finite, but got {tuple(R)!r}")
-            # LocalFilter.update inlined (a method call per node costs more than its arithmetic), with
-            # the same operations in the same order, so the sums are bit-identical to the node form:
-            # y_i = y- + z_i / R_i, Y_i = Y- + 1 / R_i, and the global filter adds y_i - y-, Y_i - Y-.
-            r_v = r * sv
-            r_w = r * sw
-            y_v += (yp_v + z_v / r_v) - yp_v
-            y_w += (yp_w + z_w / r_w) - yp_w
-            a = (Yp_v + 1.0 / r_v) - Yp_v
-            b = (Yp_w + 1.0 / r_w) - Yp_w
+            # Each local filter sees only the common prediction and its own observation, so it could
+            # run on its controller's processor; the global filter assimilates y_i - y-, Y_i - Y-.
+            yi_v, Yi_v, yi_w, Yi_w = node.update(yp_v, Yp_v, yp_w, Yp_w, z_v, z_w, r * sv, r * sw)
+            a = Yi_v - Yp_v
+            b = Yi_w - Yp_w
+            y_v += yi_v - yp_v
+            y_w += yi_w - yp_w
             Y_v += a
             Y_w += b
             dv.append(a)
