@@ -28,6 +28,16 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path) -> None:
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+
+
 def _draw_world(ax, world) -> None:
     """The occupancy grid (m), start and goal."""
     g = world.grid
@@ -62,13 +72,7 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
     axr.set_ylabel("R (unscaled)")
     axr.legend(fontsize=8)
     axr.set_title("covariances from the fuzzy supervisor")
-    fig.tight_layout()
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
+    _save(plt, fig, path)
 
 
 def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "") -> None:
@@ -106,10 +110,4 @@ def plot_paths(path: str | Path, world, paths: dict, title: str = "") -> None:
     ax.set_aspect("equal")
     ax.legend(fontsize=8)
     ax.set_title(title)
-    fig.tight_layout()
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
+    _save(plt, fig, path)

@@ -41,6 +41,20 @@ def ramp(v0: float, target: float, a: float, h: float) -> tuple[float, float]:
     return v1, 0.5 * (v0 + v1) * h
 
 
+def _cached_pose(self) -> Pose:
+    """The pose of an object holding x, y, theta (m, m, rad), theta wrapped to (-pi, pi].
+
+    Read several times per simulated period: the (immutable) Pose is kept while x, y, theta are the
+    same objects (identity, not ==, so even a sign of zero is never carried over).
+    """
+    x, y, th = self.x, self.y, self.theta
+    key = self._pose_key
+    if key is None or key[0] is not x or key[1] is not y or key[2] is not th:
+        self._pose_key = (x, y, th)
+        self._pose = Pose(x, y, wrap_angle(th))
+    return self._pose
+
+
 class RobotBody:
     """Pioneer 2-DX body: pose (m, rad), current speeds v (m/s), w (rad/s).
 
@@ -66,17 +80,7 @@ class RobotBody:
         self._pose_key: tuple | None = None
         self._pose: Pose | None = None
 
-    @property
-    def pose(self) -> Pose:
-        """Current pose; theta wrapped to (-pi, pi]."""
-        # Read several times per simulated period: the (immutable) Pose is kept while x, y, theta are
-        # the same objects (identity, not ==, so even a sign of zero is never carried over).
-        x, y, th = self.x, self.y, self.theta
-        key = self._pose_key
-        if key is None or key[0] is not x or key[1] is not y or key[2] is not th:
-            self._pose_key = (x, y, th)
-            self._pose = Pose(x, y, wrap_angle(th))
-        return self._pose
+    pose = property(_cached_pose, doc="Current pose; theta wrapped to (-pi, pi].")
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Pose:
         """Advance dt seconds toward the commanded speeds; return the new pose."""
@@ -143,15 +147,7 @@ class Odometry:
         self._pose_key: tuple | None = None
         self._pose: Pose | None = None
 
-    @property
-    def pose(self) -> Pose:
-        # kept while x, y, theta are the same objects (see RobotBody.pose)
-        x, y, th = self.x, self.y, self.theta
-        key = self._pose_key
-        if key is None or key[0] is not x or key[1] is not y or key[2] is not th:
-            self._pose_key = (x, y, th)
-            self._pose = Pose(x, y, wrap_angle(th))
-        return self._pose
+    pose = property(_cached_pose, doc="Odometry pose; theta wrapped to (-pi, pi].")
 
     def update(self, true_pose: Pose) -> Pose:
         p0, p1 = self._true, true_pose
