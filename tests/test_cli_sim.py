@@ -158,3 +158,17 @@ def test_plot_to_an_unwritable_place_is_one_line(tmp_path):
     pytest.importorskip("matplotlib")
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--plot", str(tmp_path / "no" / "dir.png")])
     assert res.exit_code == 2 and "cannot write the plot" in res.output and "Traceback" not in res.output
+
+
+def test_sonar_noise_flags_override_the_world(tmp_path):
+    # --dropout 1: every reading is lost (max range), so the robot is blind in the tiny corridor; the
+    # log's header records the noise actually used and every logged sonar reads 5 m.
+    log = tmp_path / "run.jsonl"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--dropout", "1", "--range-sigma", "0.02",
+                              "--max-time", "2", "--log", str(log)])
+    assert res.exit_code in (0, 4), res.output
+    rl = read_log(log)
+    assert rl.header["sonar_noise"]["dropout"] == 1.0 and rl.header["sonar_noise"]["range_sigma"] == 0.02
+    assert all(r == 5.0 for s in rl.steps for r in s["sonar"])
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--dropout", "1.5"])
+    assert res.exit_code == 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -29,6 +30,9 @@ def sim(
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Time limit in simulated seconds (default: the world's)."),
     ideal_sonar: bool = typer.Option(False, "--ideal-sonar", help="Sonar without noise, specular loss or dropouts."),
     fusion: Optional[str] = typer.Option(None, "--fusion", help="Fusion strategy by name (default: the rule base's, dif)."),
+    range_sigma: Optional[float] = typer.Option(None, "--range-sigma", min=0.0, help="Sonar Gaussian range noise, m (overrides the world's)."),
+    dropout: Optional[float] = typer.Option(None, "--dropout", min=0.0, max=1.0, help="Probability a sonar reading is lost (overrides the world's)."),
+    specular_deg: Optional[float] = typer.Option(None, "--specular-deg", min=0.1, max=90.0, help="Incidence beyond which a ray gets no echo, deg; 90 = never (overrides the world's)."),
 ) -> None:
     """Simulate the robot in WORLD under a rule base and report the paper's indexes (Table 3).
 
@@ -44,13 +48,17 @@ def sim(
         rules_path = rules or default_rules_path()
         rb = load_rulebase(rules_path)
         w = load_world(world)
+        overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
+                                       ("specular_deg", specular_deg)) if v is not None}
+        if overrides:
+            w = replace(w, sonar=replace(w.sonar, **overrides))
         simulation = Simulation.create(w, rb, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
                                        fusion=fusion, keep_samples=plot is not None)
         writer = RunLogWriter(log) if log else None
     try:
         if writer:
             writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
-                          ideal_sonar=ideal_sonar, fusion=fusion or rb.fusion.type, period=simulation.period,
+                          ideal_sonar=ideal_sonar, sonar_noise=w.sonar.__dict__, fusion=fusion or rb.fusion.type, period=simulation.period,
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
                           max_time=simulation.max_time, controllers=list(simulation.cycle.names))
         wall0 = time.monotonic()
