@@ -16,6 +16,18 @@ from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
 
 
+def _parse_factors(text: str):
+    from difnav_cli.robot.p2os import ConversionFactors
+
+    try:
+        vals = [float(p) for p in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != 5 or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise DifnavError(f"--factors expects five positive numbers DIST,ANGLE,VEL,RANGE,DIFF, but got '{text}'")
+    return ConversionFactors(*vals)
+
+
 def register(app: typer.Typer) -> None:
     app.command("run", no_args_is_help=True)(run)
 
@@ -43,6 +55,9 @@ def run(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances at the end."),
     no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="End the session after this many seconds."),
+    factors: Optional[str] = typer.Option(None, "--factors", help="Conversion factors DIST,ANGLE,VEL,RANGE,DIFF for a robot "
+                                          "subclass difnav does not know (mm/unit, rad/unit, (mm/s)/unit, mm/unit, DiffConv; "
+                                          "from its ARIA parameter file), e.g. 0.84,0.001534,1,0.268,0.0056 for a p2dx."),
 ) -> None:
     """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
 
@@ -65,7 +80,8 @@ def run(
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))
         cycle = ControlCycle.from_rulebase(rb)
-        link = RobotLink(robot, baud, max_range=rb.sonar.max_range, host_baud=host_baud)
+        link = RobotLink(robot, baud, max_range=rb.sonar.max_range, host_baud=host_baud,
+                         factors=_parse_factors(factors) if factors else None)
         writer = RunLogWriter(log) if log else None
     sigterm = SigtermAsInterrupt().__enter__()
     steps = []
