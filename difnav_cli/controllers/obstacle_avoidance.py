@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
@@ -38,6 +39,9 @@ class ObstacleAvoidanceParams:
 _DIRECTIONS = tuple((SONAR_POSES[i][2], math.cos(SONAR_POSES[i][2])) for i in FRONT)
 _DIRECTION_ANGLES = tuple(d for d, _ in _DIRECTIONS)
 _EIGHT = tuple(range(len(FRONT)))
+#: The negated angles, increasing, for bisect (the directions are in decreasing angle).
+_NEG_ANGLES = tuple(-d for d in _DIRECTION_ANGLES)
+assert all(a > b for a, b in zip(_DIRECTION_ANGLES, _DIRECTION_ANGLES[1:])) and len(_DIRECTION_ANGLES) == 8
 assert FRONT == tuple(range(len(FRONT)))  # propose() zips the ring's first sonars with _DIRECTIONS
 
 
@@ -144,6 +148,9 @@ class ObstacleAvoidance(Controller):
         super().__init__(params, robot)
         self._hw2 = (robot.radius + params.path_margin) ** 2
         self._table = path_table(robot.radius + params.path_margin) if params.free_on == "path" else ()
+        # _propose_path's two-pointer walk needs distinct penalties within each side of the bearing:
+        # true for a goal_bias whose products with 0.3..4.8 rad stay normal floats (see there)
+        self._merge_ok = 1e-300 <= params.goal_bias <= 1e300
 
     def propose(self, situation: Situation) -> tuple[float, float]:
         p = self.params
@@ -189,7 +196,70 @@ class ObstacleAvoidance(Controller):
         Directions are visited from the goal's outward, and the scan stops once even a free
         direction (score range_cap - goal_bias |direction - bearing|) cannot beat the best: in open
         space one or two gaps are computed instead of eight. Ties still go to the first in ring order.
+
+        The visiting order is the stable sort of the eight directions by their penalty
+        goal_bias |direction - bearing|, produced by a two-pointer walk instead of sorted(): the
+        directions are in decreasing angle, so those at or left of the bearing (indices < k) have
+        penalties non-decreasing leftwards and the others non-decreasing rightwards; merging the two
+        runs outward from the bearing, taking the left one on a tie (its ring index is smaller),
+        gives exactly the stable order. That needs no tie inside one run, true whenever goal_bias is
+        a normal float well inside the float range (the angles are 20 deg apart, so their penalties
+        differ by far more than rounding), and for |bearing| <= 4 rad (propose gives [-pi, pi]; a
+        huge bearing would round all |direction - bearing| alike). Otherwise (goal_bias 0, NaN
+        bearing, ...) the sorted() scan runs as before.
         """
+        if not (self._merge_ok and -4.0 <= bearing <= 4.0):  # NaN: False
+            return self._propose_path_sorted(f, bearing)
+        p = self.params
+        rr = f.ranges
+        h2 = self._hw2
+        cap, bias = p.range_cap, p.goal_bias
+        table = self._table
+        sqrt = math.sqrt
+        inf = math.inf
+        angles = _DIRECTION_ANGLES
+        best = -inf
+        best_j = 8
+        best_r = 0.0
+        # k = number of directions at or left of the bearing (angle >= bearing); bisect on the negated angles
+        i = bisect_right(_NEG_ANGLES, -bearing) - 1  # next left candidate (walks to 0)
+        j = i + 1                                    # next right candidate (walks to 7)
+        # inf marks an exhausted run: real penalties are finite (bias <= 1e300, |angle - bearing| <= 5.6)
+        pen_i = bias * abs(angles[i] - bearing) if i >= 0 else inf
+        pen_j = bias * abs(angles[j] - bearing) if j < 8 else inf
+        while True:
+            if pen_i <= pen_j:  # a tie takes the left run: its ring index is the smaller, as in the stable sort
+                if i < 0:  # both runs exhausted
+                    break
+                n, pen = i, pen_i
+                i -= 1
+                pen_i = bias * abs(angles[i] - bearing) if i >= 0 else inf
+            else:
+                n, pen = j, pen_j
+                j += 1
+                pen_j = bias * abs(angles[j] - bearing) if j < 8 else inf
+            if cap - pen < best:
+                break
+            g = inf
+            for s, a0, a1, l0, l1, lo, hi in table[n]:
+                r = rr[s]
+                if lo < r < hi:
+                    lat = l0 + r * l1
+                    gap = a0 + r * a1 - sqrt(h2 - lat * lat)
+                    if gap < g:
+                        g = gap
+            if g < 0.0:
+                g = 0.0
+            score = (g if g < cap else cap) - pen
+            if score > best or (score == best and n < best_j):
+                best, best_j, best_r = score, n, g
+        direction, c = _DIRECTIONS[best_j]
+        k = speed_factor(best_r if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
+        m = p.min_speed_factor
+        return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
+
+    def _propose_path_sorted(self, f, bearing: float) -> tuple[float, float]:
+        """_propose_path with the visiting order from sorted() (any goal_bias, any bearing, NaN included)."""
         p = self.params
         rr = f.ranges
         h2 = self._hw2
