@@ -72,6 +72,9 @@ class Supervisor:
         namespace: dict = {"_mu": [[sh.mu for sh in shapes] for shapes in self._shapes], "_conj": self._conj_scalar}
         exec(compile(self.source, f"<supervisor {id(self):x}>", "exec"), namespace)
         self._compiled = namespace["covariances"]
+        # the instance attribute shadows the covariances method below: callers reach the generated
+        # function directly, without the method's own frame on every control cycle (same function)
+        self.covariances = self._compiled
 
     # -- scalar path -----------------------------------------------------------------------------
     def _active(self, i: int, x: float) -> list[tuple[int, float]]:
@@ -188,11 +191,16 @@ def _generate_scalar_source(sup: Supervisor) -> str:
                 L.append(f"    {m} = _mu[{i}][{j}]({x})")
                 continue
             a, b, c, d = (_literal(v) for v in fast[j])
-            L.append(f"    if {b} <= {x} <= {c}:\n        {m} = 1.0")
+            # trapezoid_mu's branches (plateau b <= x <= c, rising a < x < b, falling c < x < d, else 0)
+            # as one ordered walk x < b, x <= c, x < d: with a <= b <= c <= d that is the same function,
+            # NaN included (every test False: 0.0), in one to three comparisons instead of up to six
             if fast[j][1] > fast[j][0]:
-                L.append(f"    elif {a} < {x} < {b}:\n        {m} = ({x} - {a}) / ({b} - {a})")
+                L.append(f"    if {x} < {b}:\n        {m} = ({x} - {a}) / ({b} - {a}) if {a} < {x} else 0.0")
+            else:
+                L.append(f"    if {x} < {b}:\n        {m} = 0.0")
+            L.append(f"    elif {x} <= {c}:\n        {m} = 1.0")
             if fast[j][3] > fast[j][2]:
-                L.append(f"    elif {c} < {x} < {d}:\n        {m} = ({d} - {x}) / ({d} - {c})")
+                L.append(f"    elif {x} < {d}:\n        {m} = ({d} - {x}) / ({d} - {c})")
             L.append(f"    else:\n        {m} = 0.0")
     outs_all = [f"R{k}" for k in range(len(sup.names))]
     for t, (ri, ci, cells, outs) in enumerate(sup._tables):
