@@ -154,21 +154,18 @@ class DIF(FusionStrategy):
         gv.x, gv.Y = v, Y_v
         gw.x, gw.Y = w, Y_w
         iv, iw = 1.0 / Y_v, 1.0 / Y_w
-        return _fusion_result({
+        # The FusionResult is built without the frozen dataclass's generated __init__: that sets each
+        # of the seven fields with object.__setattr__ and costs about 2 us, a tenth of the DIF's share
+        # of the control cycle. The object is the same (same class, same instance __dict__, so
+        # equality, repr and attribute access are unchanged). Written out here rather than in a
+        # helper function: the extra call was 0.1 us per cycle.
+        result = _object_new(FusionResult)
+        _object_setattr(result, "__dict__", {
             "v": v, "w": w, "share_v": tuple([a * iv for a in dv]), "share_w": tuple([b * iw for b in dw]),
             "prior_share_v": Yp_v * iv, "prior_share_w": Yp_w * iw,
             "extra": {"v": {"Y_prior": Yp_v, "Y": Y_v}, "w": {"Y_prior": Yp_w, "Y": Y_w}},
         })
-
-
-def _fusion_result(fields: dict) -> FusionResult:
-    """A FusionResult holding ``fields`` (all of them, by name), built without the frozen dataclass's
-    generated __init__: that sets each of the seven fields with object.__setattr__ and costs about
-    2 us, a tenth of the DIF's share of the control cycle. The object is the same (same class, same
-    instance __dict__, so equality, repr and attribute access are unchanged)."""
-    result = _object_new(FusionResult)
-    _object_setattr(result, "__dict__", fields)
-    return result
+        return result
 
 
 _object_new = object.__new__
