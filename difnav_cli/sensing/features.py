@@ -11,7 +11,7 @@ import math
 from math import atan2, hypot
 from typing import NamedTuple, Sequence
 
-from difnav_cli.sensing.sonar import LEFT_PAIR, RIGHT_PAIR, SONAR_POSES
+from difnav_cli.sensing.sonar import FRONTAL, LEFT_PAIR, N_SONARS, RIGHT_PAIR, SONAR_POSES
 
 
 class WallEstimate(NamedTuple):
@@ -86,6 +86,8 @@ _new = tuple.__new__
 # walls within the half-cone, and the line through those points still has slope ~ sin(angle).
 _LA, _LB = LEFT_PAIR
 _RA, _RB = RIGHT_PAIR
+# extract_features unpacks the ring by position: the pairs are sonars 0 and 15, 7 and 8, d_min 1..6
+assert (_LA, _LB, _RA, _RB) == (0, 15, 7, 8) and FRONTAL == (1, 2, 3, 4, 5, 6) and N_SONARS == 16
 
 
 def _consts(i: int) -> tuple[float, float, float, float]:
@@ -109,8 +111,23 @@ def extract_features(held: Sequence[float], max_range: float) -> Features:
     """
     if type(held) is not tuple:
         held = tuple(held)
-    d_min = min(held[1:7])
-    la, lb, ra, rb = held[_LA], held[_LB], held[_RA], held[_RB]
+    if len(held) == N_SONARS:
+        # one unpacking of the ring instead of a slice, min() and four subscripts (0.3 us per cycle);
+        # d_min = min(s1..s6) as min() computes it: keep the running least unless an element is below it
+        la, d_min, s2, s3, s4, s5, s6, ra, rb, _, _, _, _, _, _, lb = held
+        if s2 < d_min:
+            d_min = s2
+        if s3 < d_min:
+            d_min = s3
+        if s4 < d_min:
+            d_min = s4
+        if s5 < d_min:
+            d_min = s5
+        if s6 < d_min:
+            d_min = s6
+    else:  # not a ring of 16: the same by index (and the same IndexError when too short)
+        d_min = min(held[1:7])
+        la, lb, ra, rb = held[_LA], held[_LB], held[_RA], held[_RB]
     d_l = la if la < lb else lb
     d_r = ra if ra < rb else rb
     # the two wall lines, _wall inlined (hot path); see wall_from_hits for the geometry
