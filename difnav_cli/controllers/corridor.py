@@ -7,8 +7,7 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
-
-_TAU = 2.0 * math.pi
+from difnav_cli.controllers.wall_following import goal_heading_error
 
 
 @dataclass(frozen=True)
@@ -56,14 +55,9 @@ class Corridor(Controller):
         p = self.params
         radius = p.goal_radius
         if radius > 0.0:
-            # wall_following.goal_heading_error written out (its call cost 0.15 us per cycle): same test, same formula
-            pose = situation.pose
-            dx = situation.goal[0] - pose.x
-            dy = situation.goal[1] - pose.y
-            if not dx * dx + dy * dy >= radius * radius:  # near the goal (NaN too, as there): hand over
-                th_goal = -math.remainder(math.atan2(dy, dx) - pose.theta, _TAU)
-                v = p.v_c * math.cos(th_goal)
-                return v, -p.k_th * math.tanh(th_goal)
+            th_goal = goal_heading_error(situation, radius)
+            if th_goal is not None:  # near the goal: hand over to the line to the goal
+                return p.v_c * math.cos(th_goal), -p.k_th * math.tanh(th_goal)
         if left is not None and right is not None:
             x_err = 0.5 * (right.distance - left.distance)
             th_err = -0.5 * (left.angle + right.angle)

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
 
-_TAU = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -79,14 +78,9 @@ class WallFollowing(Controller):
         p = self.params
         radius = p.goal_radius
         if radius > 0.0:
-            # wall_following.goal_heading_error written out (its call cost 0.15 us per cycle): same test, same formula
-            pose = situation.pose
-            dx = situation.goal[0] - pose.x
-            dy = situation.goal[1] - pose.y
-            if not dx * dx + dy * dy >= radius * radius:  # near the goal (NaN too, as there): hand over
-                th_goal = -math.remainder(math.atan2(dy, dx) - pose.theta, _TAU)
-                v = p.v_w * math.cos(th_goal)
-                return v, -p.k_th * math.tanh(th_goal)
+            th_goal = goal_heading_error(situation, radius)
+            if th_goal is not None:  # near the goal: hand over to the line to the goal
+                return p.v_w * math.cos(th_goal), -p.k_th * math.tanh(th_goal)
         if left is not None and (right is None or left.distance <= right.distance):
             wall, side = left, 1
         elif right is not None:
