@@ -17,8 +17,8 @@ from difnav_cli.errors import DifnavError
 from difnav_cli.robot import p2os
 from difnav_cli.robot.emulator import DEFAULT_ID, EmulatorCore, EmulatorServer, FreeBody
 from difnav_cli.robot.link import LinkClosedError, LinkError, LinkLostError, RobotLink
+from emulator_helpers import SHUTDOWN, wait_for
 
-SHUTDOWN = ["STOP", "VEL", "RVEL", "ENABLE", "CLOSE"]
 
 
 def make_server(transport: str, **core_kw) -> EmulatorServer:
@@ -38,13 +38,6 @@ def link_to(srv: EmulatorServer, **kw) -> RobotLink:
     return RobotLink(srv.url, **kw)
 
 
-def wait_for(pred, timeout: float = 2.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
 def names(core: EmulatorCore) -> list[str]:

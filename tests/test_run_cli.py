@@ -13,7 +13,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -23,46 +22,25 @@ from difnav_cli.cli.app import app
 from difnav_cli.robot.emulator import EmulatorCore, EmulatorServer, Faults, FreeBody, SimBody
 from difnav_cli.runlog import read_log
 from difnav_cli.sim.world import load_world
+from emulator_helpers import SHUTDOWN, assert_stopped_and_closed, serve, wait_for  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = ROOT / "tests" / "data" / "worlds"
-SHUTDOWN = ["STOP", "VEL", "RVEL", "ENABLE", "CLOSE"]
 runner = CliRunner()
 
 
-def serve(transport: str, body=None, **core_kw) -> EmulatorServer:
-    core = EmulatorCore(body if body is not None else FreeBody(), **core_kw)
-    return EmulatorServer(core, transport=transport, port=0).start()
 
 
 def world_body(path: Path) -> SimBody:
     return SimBody(load_world(path))
 
 
-def wait_for(pred, timeout: float = 2.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
 def difnav_run(*args):
     return runner.invoke(app, ["run", *map(str, args)])
 
 
-def assert_stopped_and_closed(core: EmulatorCore, *, session_zeroed: bool = True) -> None:
-    """The emulator's last motion command is zero and CLOSE came last, after the full shutdown;
-    ``session_zeroed``: the session also commanded VEL 0, RVEL 0 itself before the shutdown."""
-    assert wait_for(lambda: core.commands and core.commands[-1].name == "CLOSE"), [c.name for c in core.commands[-8:]]
-    assert [(c.name, c.arg) for c in core.commands[-5:]] == list(zip(SHUTDOWN, [None, 0, 0, 0, None]))
-    last = core.last_motion()
-    assert (last.name, last.arg) == ("RVEL", 0)
-    assert core.v_cmd == 0.0 and core.w_cmd == 0.0 and not core.is_open
-    if session_zeroed:
-        own = [c for c in core.commands[:-5] if c.name in ("VEL", "RVEL")]
-        assert [(c.name, c.arg) for c in own[-2:]] == [("VEL", 0), ("RVEL", 0)]
 
 
 def assert_one_line_error(stderr: str, *needles: str) -> str:

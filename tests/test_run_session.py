@@ -23,10 +23,10 @@ from difnav_cli.robot.link import RobotLink
 from difnav_cli.robot.session import EXIT_CODES, run_session
 from difnav_cli.runlog import RunLogWriter, read_log
 from difnav_cli.sim.world import load_world
+from emulator_helpers import SHUTDOWN, assert_stopped_and_closed, motions, serve, wait_for  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = ROOT / "tests" / "data" / "worlds"
-SHUTDOWN = ["STOP", "VEL", "RVEL", "ENABLE", "CLOSE"]
 
 
 @pytest.fixture(scope="module")
@@ -34,36 +34,12 @@ def rulebase():
     return load_rulebase(ROOT / "rules" / "paper.yaml")
 
 
-def serve(transport: str, body=None, **core_kw) -> EmulatorServer:
-    core = EmulatorCore(body if body is not None else FreeBody(), **core_kw)
-    return EmulatorServer(core, transport=transport, port=0).start()
 
 
-def wait_for(pred, timeout: float = 2.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
-def motions(core: EmulatorCore, before: int | None = None) -> list:
-    return [c for c in core.commands[:before] if c.name in ("VEL", "RVEL", "VEL2", "STOP", "ESTOP")]
 
 
-def assert_stopped_and_closed(core: EmulatorCore, *, session_zeroed: bool = True) -> None:
-    """CLOSE last after the full shutdown; the robot's last motion is zero. ``session_zeroed``: the
-    session itself also commanded zero (VEL 0 and RVEL 0) before the shutdown sequence began."""
-    assert wait_for(lambda: core.commands and core.commands[-1].name == "CLOSE"), [c.name for c in core.commands[-8:]]
-    assert [c.name for c in core.commands[-5:]] == SHUTDOWN
-    assert [c.arg for c in core.commands[-5:]] == [None, 0, 0, 0, None]
-    last = core.last_motion()
-    assert last.name == "RVEL" and last.arg == 0
-    assert core.v_cmd == 0.0 and core.w_cmd == 0.0 and not core.is_open
-    if session_zeroed:
-        own = motions(core, before=len(core.commands) - 5)
-        assert [(c.name, c.arg) for c in own[-2:]] == [("VEL", 0), ("RVEL", 0)]
 
 
 def session(srv: EmulatorServer, rb, goal, **kw):
