@@ -625,7 +625,7 @@ class SimBody:
         return self._odo.update(self._body.pose)
 
     def read_sonar(self) -> list[float]:
-        return [float(r) for r in self._sonar.read(self._body.pose)]
+        return self._sonar.read_list(self._body.pose)
 
 
 def parse_listen(listen: str) -> tuple[str, int]:

@@ -96,7 +96,7 @@ class Simulation:
     def step(self) -> Sample:
         """Run one control period; sets ``outcome`` when the episode ends."""
         pose = self.body.pose
-        ranges = self.sonar.read(pose).tolist()  # plain floats: numpy scalars slow the cycle down
+        ranges = self.sonar.read_list(pose)  # plain floats: numpy scalars slow the cycle down
         rec = self.cycle.step(ranges, self.odometry.pose, self.world.goal)
         clearance = self.world.grid.clearance(pose.x, pose.y) - self.radius
         self.min_clearance = min(self.min_clearance, clearance)

@@ -26,6 +26,11 @@ from difnav_cli.params import SonarParams
 from difnav_cli.sensing.sonar import SONAR_POSES
 from difnav_cli.sim.raycast import N_NORMALS, ray_table
 
+try:  # the ring read compiled (setup.py builds it when a C compiler is there; same readings, ~1 us a ring)
+    from difnav_cli.sim._ring import Ring as _Ring
+except ImportError:
+    _Ring = None
+
 
 @dataclass(frozen=True)
 class SonarNoise:
@@ -46,6 +51,8 @@ class SonarModel:
 
     grid: OccupancyGrid; noise: SonarNoise; rng: numpy Generator (seeded by the caller);
     sonar: SonarParams (range limits). The ray table is built on first use of a grid and cached.
+    compiled: use the C ring read (``_ring.c``) where it was built; False, or no extension, runs the
+    numpy path, which gives the same readings bit for bit.
 
     Speed: everything that depends only on the heading (mount positions, ray bins) is tabulated per
     heading bin (the heading is quantised to the table's 1 deg bins anyway; at the 0.26 m mount
@@ -56,7 +63,8 @@ class SonarModel:
     _BLOCK = 1024  # rings of noise drawn at once
 
     def __init__(self, grid, noise: SonarNoise | None = None, rng: np.random.Generator | None = None,
-                 sonar: SonarParams | None = None, *, ideal: bool = False, n_bins: int = 360):
+                 sonar: SonarParams | None = None, *, ideal: bool = False, n_bins: int = 360,
+                 compiled: bool = True):
         self.grid = grid
         self.noise = noise if noise is not None else SonarNoise()
         self.rng = rng if rng is not None else np.random.default_rng(0)
@@ -102,6 +110,21 @@ class SonarModel:
         self._safe = (x0 + reach, x1 - reach, y0 + reach, y1 - reach)
         self._noise = np.zeros((0, n))
         self._next = 0
+        self._ring = self._compiled_ring() if (compiled and _Ring is not None) else None
+
+    def _compiled_ring(self):
+        tb = self.table
+        mf = np.ascontiguousarray(np.stack([self._mfx, self._mfy], axis=1))
+        boff = np.ascontiguousarray(np.stack([self._boff, self._b16], axis=1), dtype=np.int64)
+        gains = np.ascontiguousarray(np.stack([self._gx, self._gy, self._gextra]))
+        h, w = self.grid.occ.shape
+        return _Ring(mf, boff, tb.codes, np.ascontiguousarray(tb.decode_t), np.ascontiguousarray(tb.decode_k, dtype=np.int64),
+                     gains, self._nb, self._k, self._n, w, h, self._lo, self._hi)
+
+    @property
+    def compiled(self) -> bool:
+        """True when reads run through the C extension."""
+        return self._ring is not None
 
     @property
     def n_bins(self) -> int:
@@ -158,8 +181,18 @@ class SonarModel:
                          + self._gextra[gi])
         return t.reshape(self._n, self._k).T
 
+    def read_list(self, pose: Pose) -> list[float]:
+        """``read`` as a list of Python floats (what the control cycle takes; faster than ``read().tolist()``)."""
+        ring = self._ring
+        if ring is None:
+            return self.read(pose).tolist()
+        return ring.read(int(round(pose.theta * self._per_rad)) % self._nb, (pose.x - self._ox) * self._inv,
+                         (pose.y - self._oy) * self._inv, None if self.ideal else self._noise_row())
+
     def read(self, pose: Pose) -> np.ndarray:
         """The 16 readings (m) at ``pose``, in sonar order, within [min_range, max_range]."""
+        if self._ring is not None:
+            return np.array(self.read_list(pose))
         hb = int(round(pose.theta * self._per_rad)) % self._nb
         x0, x1, y0, y1 = self._safe
         if x0 <= pose.x <= x1 and y0 <= pose.y <= y1:
