@@ -1,8 +1,9 @@
 """Sonar ray-casting speed on worlds/office.yaml: full 16-sonar rings per second (target >= 50,000).
 
 Prints: the ray table's build time and size; rings/s for one ring per call (what the simulation loop
-does, noise on) and for a batch of poses per call (``SonarModel.read_many``); the robot body's
-steps/s; peak memory (MB). Poses are drawn in the corridor and hall free space.
+does, noise on), through the compiled ring read (difnav_cli/sim/_ring.c, if built) and through the
+numpy path, and for a batch of poses per call (``SonarModel.read_many``); the robot body's steps/s;
+peak memory (MB). Poses are drawn in the corridor and hall free space.
 Usage: python benchmarks/bench_raycast.py [--world W] [--n N]
 """
 
@@ -43,14 +44,9 @@ def main() -> None:
         x, y = rng.uniform(x0 + 0.5, x1 - 0.5), rng.uniform(y0 + 0.5, y1 - 0.5)
         if g.clearance(x, y) >= 0.3:
             poses.append(Pose(x, y, rng.uniform(-np.pi, np.pi)))
-    # Best of 3 (the machine is shared); one pass reads the poses in random order, as drawn.
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for p in poses:
-            sm.read(p)
-        best = min(best, time.perf_counter() - t0)
-    single = len(poses) / best
+    single = rings_per_s(sm.read_list, poses)
+    numpy_path = SonarModel(g, world.sonar, np.random.default_rng(0), compiled=False)
+    single_np = rings_per_s(numpy_path.read, poses)
     arr = np.array([[p.x, p.y, p.theta] for p in poses])
     best = float("inf")
     for _ in range(3):
@@ -68,10 +64,24 @@ def main() -> None:
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"  ray table build        {build:8.2f} s   ({sm.table.nbytes / 1e6:.0f} MB, {sm.n_bins} angle bins, "
           f"{g.shape[1]} x {g.shape[0]} cells)")
-    print(f"  sonar rings, 1 per call {single:8.0f} rings/s ({1e6 / single:.1f} us per ring, noise on)")
-    print(f"  sonar rings, batched    {batch:8.0f} rings/s (read_many, 1000 poses per call; target 50000)")
+    kind = "compiled ring read" if sm.compiled else "numpy: extension not built"
+    print(f"  sonar rings, 1 per call {single:8.0f} rings/s ({1e6 / single:.1f} us per ring, noise on, {kind}; "
+          f"target 50000)")
+    print(f"  sonar rings, numpy path {single_np:8.0f} rings/s ({1e6 / single_np:.1f} us per ring, noise on)")
+    print(f"  sonar rings, batched    {batch:8.0f} rings/s (read_many, 1000 poses per call, numpy)")
     print(f"  robot body steps        {body_rate:8.0f} steps/s (0.1 s periods, 2 substeps when accelerating)")
     print(f"  peak memory             {peak:8.0f} MB")
+
+
+def rings_per_s(read, poses) -> float:
+    """Best of 3 passes (the machine is shared); a pass reads the poses in random order, as drawn."""
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for p in poses:
+            read(p)
+        best = min(best, time.perf_counter() - t0)
+    return len(poses) / best
 
 
 if __name__ == "__main__":

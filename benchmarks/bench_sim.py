@@ -1,7 +1,9 @@
 """Whole-loop simulation speed: sonar model + control cycle + kinematics on worlds/office.yaml.
 
-Prints steps per second (target >= 10,000), the simulated/real time ratio, and peak memory (MB).
-Usage: python benchmarks/bench_sim.py [--seeds N]
+Prints steps per second (target >= 10,000), the simulated/real time ratio, and peak memory (MB), with
+the sonar's compiled ring read (difnav_cli/sim/_ring.c) if it was built, then the same episodes on
+the numpy path, so the two figures come from one run.
+Usage: python benchmarks/bench_sim.py [--seeds N] [--world W]
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from difnav_cli.config.rulebase import load_rulebase  # noqa: E402
+from difnav_cli.sim import sonar_model  # noqa: E402
 from difnav_cli.sim.runner import Simulation  # noqa: E402
 from difnav_cli.sim.world import load_world  # noqa: E402
 
@@ -30,8 +33,28 @@ def main() -> None:
     t_build = time.perf_counter()
     Simulation.create(world, rb, seed=0, keep_samples=False)  # builds/caches per-world tables
     t_build = time.perf_counter() - t_build
+    compiled = sonar_model._Ring is not None
+    steps, wall, simulated = episodes(world, rb, args.seeds)
+    rate = steps / wall
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"bench_sim: world {Path(args.world).name}, {args.seeds} episodes, {steps} steps, "
+          f"sonar ring read {'compiled (_ring.c)' if compiled else 'numpy (extension not built)'}")
+    print(f"  steps/s            {rate:10.0f}   (target >= 10000)")
+    print(f"  per step           {1e6 / rate:10.1f} us")
+    print(f"  simulated/real     {simulated / wall:10.0f} x")
+    print(f"  first-episode setup {t_build * 1e3:9.1f} ms")
+    print(f"  peak memory        {peak:10.1f} MB  (target <= 200)")
+    if compiled:
+        sonar_model._Ring = None
+        steps, wall, _ = episodes(world, rb, args.seeds)
+        print(f"  steps/s, numpy ring {steps / wall:9.0f}   (the same episodes without the extension: "
+              f"{rate / (steps / wall):.2f}x slower)")
+
+
+def episodes(world, rb, seeds: int) -> tuple[int, float, float]:
+    """Steps, wall time (s) and simulated time (s) of ``seeds`` office episodes, stepped to their end."""
     steps, wall, simulated = 0, 0.0, 0.0
-    for seed in range(args.seeds):
+    for seed in range(seeds):
         sim = Simulation.create(world, rb, seed=seed, keep_samples=False)
         t0 = time.perf_counter()
         while not sim.done:
@@ -39,14 +62,7 @@ def main() -> None:
             steps += 1
         wall += time.perf_counter() - t0
         simulated += sim.t
-    rate = steps / wall
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(f"bench_sim: world {Path(args.world).name}, {args.seeds} episodes, {steps} steps")
-    print(f"  steps/s            {rate:10.0f}   (target >= 10000)")
-    print(f"  per step           {1e6 / rate:10.1f} us")
-    print(f"  simulated/real     {simulated / wall:10.0f} x")
-    print(f"  first-episode setup {t_build * 1e3:9.1f} ms")
-    print(f"  peak memory        {peak:10.1f} MB  (target <= 200)")
+    return steps, wall, simulated
 
 
 if __name__ == "__main__":
