@@ -60,3 +60,19 @@ def test_cli_writes_csv_and_json(tmp_path):
 def test_unknown_strategy_is_a_usage_error():
     res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "dif,blnd", "--seeds", "1"])
     assert res.exit_code == 2 and "did you mean 'blend'" in res.output
+
+
+def test_worlds_from_the_option_and_after_it_all_run(tmp_path):
+    # `-w worlds/*.yaml` expands to one option value and more arguments: every file must run
+    out = tmp_path / "r.csv"
+    res = runner.invoke(app, ["compare", "-w", TINY, TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert len(list(csv.DictReader(out.open()))) == 2
+    res = runner.invoke(app, ["compare", TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1"])
+    assert res.exit_code == 0 and "1 of 1 runs" in res.output
+
+
+def test_no_world_is_a_usage_error():
+    res = runner.invoke(app, ["compare", "--fusion", "dif", "--seeds", "1"])
+    assert res.exit_code == 2 and "no world given" in res.output

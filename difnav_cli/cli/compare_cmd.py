@@ -25,7 +25,11 @@ def _fmt(mean: float, std: float, digits: int) -> str:
 
 
 def compare(
-    worlds: List[Path] = typer.Option(..., "--worlds", "-w", help="World files (repeat the option or list several)."),
+    worlds: Optional[List[Path]] = typer.Option(
+        None, "--worlds", "-w", help="World file; repeat the option, or give more files after the options."),
+    more_worlds: Optional[List[Path]] = typer.Argument(
+        None, metavar="WORLD", help="More world files, so `-w worlds/*.yaml` or `compare worlds/*.yaml` works.",
+        show_default=False),
     fusion: str = typer.Option("dif,blend", "--fusion", help="Comma-separated strategies, e.g. dif,weighted_sum,damn,blend,mobc,priority."),
     seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
@@ -45,7 +49,10 @@ def compare(
     if not console.is_terminal:
         console = Console(highlight=False, width=170)  # a pipe or file: do not wrap the table at 80 columns
     names = [f.strip() for f in fusion.split(",") if f.strip()]
+    worlds = list(worlds or []) + list(more_worlds or [])
     with cli_errors():
+        if not worlds:
+            raise DifnavError("no world given: name world files with --worlds FILE or after the options", exit_code=2)
         for n in names:
             if n not in FUSIONS:
                 raise DifnavError(str(UnknownName("fusion strategy", n, sorted(FUSIONS.names()))), exit_code=2)
