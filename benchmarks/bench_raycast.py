@@ -1,6 +1,7 @@
 """Sonar ray-casting speed on worlds/office.yaml: full 16-sonar rings per second (target >= 50,000).
 
-Prints: the ray table's build time and size; rings/s for one ring per call (what the simulation loop
+Prints: the ray table's build time and size, and the time to open it from the disk cache
+(``table_cache``; with DIFNAV_CACHE_DIR="" there is none); rings/s for one ring per call (what the simulation loop
 does, noise on), through the compiled ring read (difnav_cli/sim/_ring.c, if built) and through the
 numpy path, and for a batch of poses per call (``SonarModel.read_many``); the robot body's steps/s;
 peak memory (MB). Poses are drawn in the corridor and hall free space.
@@ -23,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 from difnav_cli.geometry import Pose  # noqa: E402
 from difnav_cli.params import RobotParams  # noqa: E402
 from difnav_cli.sim.kinematics import RobotBody  # noqa: E402
+from difnav_cli.sim import raycast, table_cache  # noqa: E402
 from difnav_cli.sim.sonar_model import SonarModel  # noqa: E402
 from difnav_cli.sim.world import load_world  # noqa: E402
 
@@ -35,8 +37,15 @@ def main() -> None:
     world = load_world(args.world)
     g = world.grid
     t0 = time.perf_counter()
-    sm = SonarModel(g, world.sonar, np.random.default_rng(0))
+    table = raycast.RayTable(g)  # built, whatever the caches hold
     build = time.perf_counter() - t0
+    key = table_cache.table_key(g, table.n_bins, table.max_range)
+    stored = table_cache.store(key, table.codes) is not None
+    t0 = time.perf_counter()
+    cached = table_cache.load(key, table.codes.size) if stored else None
+    opened = time.perf_counter() - t0
+    del table
+    sm = SonarModel(g, world.sonar, np.random.default_rng(0))
     rng = np.random.default_rng(1)
     poses = []
     while len(poses) < args.n:
@@ -62,6 +71,10 @@ def main() -> None:
         body.step(v, w, 0.1)
     body_rate = len(cmds) / (time.perf_counter() - t0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    if cached is not None:
+        print(f"  ray table from disk    {opened * 1e3:8.1f} ms  (opened memory-mapped: pages are read as rays touch them)")
+    else:
+        print("  ray table from disk         -     (no disk cache: DIFNAV_CACHE_DIR is empty or not writable)")
     print(f"  ray table build        {build:8.2f} s   ({sm.table.nbytes / 1e6:.0f} MB, {sm.n_bins} angle bins, "
           f"{g.shape[1]} x {g.shape[0]} cells)")
     kind = "compiled ring read" if sm.compiled else "numpy: extension not built"

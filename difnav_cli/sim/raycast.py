@@ -110,7 +110,9 @@ class RayTable:
     biased float range (m) and its low 4 bits with one gather each.
     """
 
-    def __init__(self, grid, n_bins: int = 360, max_range: float = 5.0):
+    def __init__(self, grid, n_bins: int = 360, max_range: float = 5.0, codes: np.ndarray | None = None):
+        """Build the table of ``grid``; with ``codes`` (a table built before for the same grid and
+        settings, e.g. from the disk cache) take those instead of building them."""
         occ = grid.occ
         h, w = occ.shape
         res = grid.resolution
@@ -127,13 +129,28 @@ class RayTable:
         self.cap = cap
         # Range quantum (m): 11 bits cover max range plus margins (2.8 mm for 5 m).
         self.range_q = (max_range + 4 * res + RANGE_BIAS + 0.05) / (CODE_MAX - 1)
-        nx, ny = grid.normals
-        psi = np.mod(np.arctan2(ny, nx), math.pi)
-        kcell = (np.rint(psi / (math.pi / N_SMOOTH)).astype(np.int32) % N_SMOOTH).ravel()
         ang = np.arange(N_SMOOTH) * (math.pi / N_SMOOTH)
         self.smooth_normals = np.stack([np.cos(ang), np.sin(ang)], axis=1)  # (N_SMOOTH, 2)
         angles = 2.0 * math.pi * np.arange(self.n_bins) / self.n_bins
         self.dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        if codes is None:
+            codes = self._build(grid, angles)
+        elif codes.dtype != np.uint16 or codes.shape != (self.n_bins * self.n_cells,):
+            raise ValueError(f"codes: expected {self.n_bins * self.n_cells} uint16, got {codes.shape} {codes.dtype}")
+        self.codes = codes
+        code = np.arange(1 << 16)
+        tq = code >> LOW_BITS
+        self.decode_t = np.where(tq >= CODE_MAX, np.inf, tq * self.range_q)  # biased range (m)
+        self.decode_k = (code & (N_NORMALS - 1)).astype(np.int64)
+
+    def _build(self, grid, angles) -> np.ndarray:
+        """The codes of every direction bin and cell (seconds for an office-sized grid)."""
+        occ = grid.occ
+        h, w = occ.shape
+        cap = self.cap
+        nx, ny = grid.normals
+        psi = np.mod(np.arctan2(ny, nx), math.pi)
+        kcell = (np.rint(psi / (math.pi / N_SMOOTH)).astype(np.int32) % N_SMOOTH).ravel()
         # Which faces of each cell have a free neighbour (off-grid counts as free): west, east, south, north.
         pad = np.pad(occ, 1)
         self._open_w = ~pad[1:-1, :-2].ravel()
@@ -159,13 +176,9 @@ class RayTable:
             fwd, back = _line_offsets(occ, angles[b], cap)
             for bb, (dx, dy) in ((b, fwd), (b + half, back)):
                 codes[bb] = self._encode(dx.ravel(), dy.ravel(), flat, kcell, bb)
-        self.codes = codes.ravel()
         del self._open_w, self._open_e, self._open_s, self._open_n
         del self._end_w, self._end_e, self._end_s, self._end_n
-        code = np.arange(1 << 16)
-        tq = code >> LOW_BITS
-        self.decode_t = np.where(tq >= CODE_MAX, np.inf, tq * self.range_q)  # biased range (m)
-        self.decode_k = (code & (N_NORMALS - 1)).astype(np.int64)
+        return codes.ravel()
 
     def _encode(self, dx, dy, flat, kcell, b) -> np.ndarray:
         """Codes of one direction bin b from the hit offsets (dx, dy) of every cell."""
@@ -285,7 +298,10 @@ CACHE_BYTES = 40_000_000
 
 
 def ray_table(grid, n_bins: int = 360, max_range: float = 5.0, max_bytes: int = 150_000_000) -> RayTable:
-    """A (cached) RayTable of ``grid``; halves ``n_bins`` (down to 90) if it would exceed ``max_bytes``."""
+    """A (cached) RayTable of ``grid``; halves ``n_bins`` (down to 90) if it would exceed ``max_bytes``.
+
+    Kept in this process (``_TABLES``) and on disk (``table_cache``: built once per machine).
+    """
     h, w = grid.occ.shape
     while n_bins > 90 and n_bins * h * w * 2 > max_bytes:
         n_bins //= 2
@@ -293,7 +309,13 @@ def ray_table(grid, n_bins: int = 360, max_range: float = 5.0, max_bytes: int = 
     key = (digest, grid.occ.shape, grid.resolution, grid.origin, int(n_bins), float(max_range))
     table = _TABLES.get(key)
     if table is None:
-        table = RayTable(grid, n_bins, max_range)
+        from difnav_cli.sim import table_cache
+
+        disk_key = table_cache.table_key(grid, n_bins, max_range)
+        codes = table_cache.load(disk_key, int(n_bins) * h * w)
+        table = RayTable(grid, n_bins, max_range, codes=codes)
+        if codes is None:
+            table_cache.store(disk_key, table.codes)
     else:
         _TABLES.move_to_end(key)
     _TABLES[key] = table
