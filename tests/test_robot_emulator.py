@@ -291,3 +291,45 @@ def test_scripted_faults():
     assert not core.drop_requested
     core.tick(0.8)
     assert core.drop_requested
+
+
+OPEN_WORLD = """
+name: open
+start: {x: 0.0, y: 0.0, heading_deg: 0.0}
+goal: {x: 3.0, y: 0.0}
+obstacles:
+  - rect: [6.0, -6.0, 6.1, 6.0]
+sonar: {range_sigma: 0.0, dropout: 0.0}
+"""
+
+
+@pytest.mark.parametrize("end", ["close", "disconnect"])
+def test_a_session_ended_at_speed_leaves_the_robot_at_rest_for_the_next(end):
+    # The body is stepped only while a session is open: without braking at the end, the next session
+    # started with the last one's 0.3 m/s and drove off before its first command.
+    world_mod = pytest.importorskip("difnav_cli.sim.world")
+    from difnav_cli.robot.emulator import SimBody
+
+    body = SimBody(world_mod.load_world_text(OPEN_WORLD), seed=1)
+    core = EmulatorCore(body)
+    opened(core)
+    core.receive(p2os.vel(300), 0.0)
+    core.receive(p2os.rvel(20), 0.0)
+    t = 0.0
+    for _ in range(30):
+        t += 0.1
+        core.receive(p2os.pulse(), t)
+        sip_at(core, t)
+    assert body.v == pytest.approx(0.3) and body.w == pytest.approx(math.radians(20))
+    travelled = body._body.distance
+    if end == "close":
+        core.receive(p2os.close(), t)
+    else:
+        core.disconnect(t)
+    assert body.v == 0.0 and body.w == 0.0
+    stopped_at = body.true_pose
+    # it braked at the deceleration limit, a_v = 0.3 m/s^2: v^2 / (2 a_v) = 0.09 / 0.6 = 0.15 m of coasting
+    assert body._body.distance - travelled == pytest.approx(0.15, abs=1e-9)
+    opened(core, t + 1.0)
+    s = sip_at(core, t + 1.1)
+    assert s.lvel == 0 and s.rvel == 0 and body.true_pose == stopped_at

@@ -160,6 +160,16 @@ class EmulatorCore:
         """The transport lost its client: stop the drives and wait for a new handshake."""
         self._event(now, "client disconnected")
         self._reset_link()
+        self._come_to_rest()
+
+    def _come_to_rest(self) -> None:
+        """Brake the body to a standstill (as the real robot does once its drives are off) before the
+        next session: bodies are stepped only while a session is open, so a body closed at speed would
+        otherwise start the next session still moving. It stays where it stops, like a real robot."""
+        for _ in range(200):  # 20 s of braking at the body's own deceleration limit: far more than needed
+            if abs(getattr(self.body, "v", 0.0)) < 1e-9 and abs(getattr(self.body, "w", 0.0)) < 1e-9:
+                return
+            self.body.step(0.0, 0.0, self.period)
 
     def _event(self, now: float, text: str) -> None:
         self.events.append((now, text))
@@ -200,6 +210,7 @@ class EmulatorCore:
         if cmd == p2os.CLOSE:
             self._event(now, "closed by client")
             self._reset_link()
+            self._come_to_rest()
             self.close_requested = True
             return b""
         if cmd == p2os.ENABLE:
