@@ -95,6 +95,9 @@ class RunLogWriter:
         self.close()
 
 
+_UNSET = object()
+
+
 @dataclass
 class RunLog:
     """A parsed run log. ``truncated`` is True if the last line was cut (the run died mid-write)."""
@@ -105,8 +108,83 @@ class RunLog:
     truncated: bool = False
 
 
+def _is_number(v: Any) -> bool:
+    # bool is an int in Python but never a measurement; Python's json also reads NaN and Infinity
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _numbers(v: Any, n: int) -> bool:
+    return isinstance(v, list) and len(v) == n and all(_is_number(x) for x in v)
+
+
+def step_problem(rec: dict) -> str | None:
+    """What is wrong with a step record's fields that the readers use (README "Run log format"), or None.
+
+    Required: t (s), pose [x, y, theta] (m, m, rad). When present: sonar (16 ranges, m), clearance (m or
+    null), controllers {name: {R, share_v, share_w}}.
+    """
+    if "t" not in rec:
+        return "step without 't' (time, s)"
+    if not _is_number(rec["t"]):
+        return f"step 't' is {rec['t']!r}, expected a finite number (s)"
+    if "pose" not in rec:
+        return "step without 'pose' [x, y, theta]"
+    if not _numbers(rec["pose"], 3):
+        return f"step 'pose' is {_short(rec['pose'])}, expected [x, y, theta] (3 finite numbers)"
+    if "sonar" in rec and rec["sonar"] is not None and not _numbers(rec["sonar"], 16):
+        return f"step 'sonar' is {_short(rec['sonar'])}, expected 16 ranges (finite numbers, m)"
+    if rec.get("clearance") is not None and not _is_number(rec["clearance"]):
+        return f"step 'clearance' is {_short(rec['clearance'])}, expected a finite number (m) or null"
+    if "controllers" in rec:
+        ctrl = rec["controllers"]
+        if not isinstance(ctrl, dict) or not ctrl:
+            return f"step 'controllers' is {_short(ctrl)}, expected {{name: {{R, share_v, share_w}}}}"
+        for name, c in ctrl.items():
+            if not isinstance(c, dict):
+                return f"step controller '{name}' is {_short(c)}, expected {{R, share_v, share_w}}"
+            for key in ("R", "share_v", "share_w"):
+                if key not in c:
+                    return f"step controller '{name}' without '{key}'"
+                if not _is_number(c[key]):
+                    return f"step controller '{name}' '{key}' is {_short(c[key])}, expected a finite number"
+    return None
+
+
+def header_problem(rec: dict) -> str | None:
+    """What is wrong with a header's fields that the readers use, or None: mode, world, port (strings),
+    goal [x, y] (m)."""
+    for key in ("mode", "world", "port"):
+        if rec.get(key) is not None and not isinstance(rec[key], str):
+            return f"header '{key}' is {_short(rec[key])}, expected a string"
+    if rec.get("goal") is not None and not _numbers(rec["goal"], 2):
+        return f"header 'goal' is {_short(rec['goal'])}, expected [x, y] (2 finite numbers, m)"
+    return None
+
+
+def summary_problem(rec: dict) -> str | None:
+    """What is wrong with a summary's fields that the readers use (outcome, a string), or None."""
+    if rec.get("outcome") is not None and not isinstance(rec["outcome"], str):
+        return f"summary 'outcome' is {_short(rec['outcome'])}, expected a string"
+    return None
+
+
+def _names(names: list[str] | None) -> str:
+    return ", ".join(names) if names else "(none)"
+
+
+def _short(v: Any, limit: int = 40) -> str:
+    # a whole sonar ring or controller map would drown the message line
+    text = json.dumps(v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def read_log(path: str | os.PathLike) -> RunLog:
-    """Read a run log; raise DifnavError (one line) if the file is missing or not a difnav log."""
+    """Read a run log; raise DifnavError (one line) if the file is missing or not a difnav log.
+
+    Every record is checked for the fields the readers use (``step_problem``, ``header_problem``,
+    ``summary_problem``), and every step must name the same controllers as the first one (or none), so a
+    reader can index them without checking again. The error names the line: ``FILE:N: ...``, exit 1.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -119,6 +197,8 @@ def read_log(path: str | os.PathLike) -> RunLog:
     except OSError as exc:
         raise DifnavError(f"{p}: cannot read: {exc.strerror or exc}") from None
     log = RunLog()
+    first_names: Any = _UNSET
+    first_line = 0
     lines = text.splitlines()
     for n, line in enumerate(lines, 1):
         if not line.strip():
@@ -132,13 +212,25 @@ def read_log(path: str | os.PathLike) -> RunLog:
             raise DifnavError(f"{p}:{n}: not a run log line (invalid JSON)", exit_code=1) from None
         kind = rec.get("type") if isinstance(rec, dict) else None
         if kind == "header":
+            problem = header_problem(rec)
             log.header = rec
         elif kind == "step":
+            problem = step_problem(rec)
+            if problem is None:
+                names = list(rec["controllers"]) if "controllers" in rec else None
+                if first_names is _UNSET:
+                    first_names, first_line = names, n
+                elif names != first_names:
+                    problem = (f"step controllers {_names(names)} differ from {_names(first_names)} on line "
+                               f"{first_line} (every step must name the same ones)")
             log.steps.append(rec)
         elif kind == "summary":
+            problem = summary_problem(rec)
             log.summary = rec
         else:
             raise DifnavError(f"{p}:{n}: not a run log line (no 'type' header/step/summary)", exit_code=1)
+        if problem is not None:
+            raise DifnavError(f"{p}:{n}: {problem}", exit_code=1)
     if log.header is None and not log.steps:
         raise DifnavError(f"{p}: empty or not a difnav run log", exit_code=1)
     return log
