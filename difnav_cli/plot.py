@@ -6,6 +6,7 @@ the turn-rate channel at each step, start and goal. Right panel: the four covari
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Sequence
 
@@ -15,6 +16,51 @@ from difnav_cli.errors import DifnavError
 
 COLOURS = {"corridor": "tab:blue", "point_to_point": "tab:green", "obstacle_avoidance": "tab:red",
            "wall_following": "tab:orange"}
+
+
+#: Formats when matplotlib is not installed (the plot then fails with "plotting needs matplotlib").
+FALLBACK_FORMATS = ("pdf", "png", "svg")
+
+#: What a path without an extension is written as: matplotlib's savefig.format default.
+DEFAULT_FORMAT = "png"
+
+
+def plot_formats() -> tuple[str, ...]:
+    """The extensions savefig can write (lower case, no dot): matplotlib's list, else FALLBACK_FORMATS."""
+    try:
+        from matplotlib.backend_bases import FigureCanvasBase
+    except ImportError:
+        return FALLBACK_FORMATS
+    return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
+
+
+def check_plot_path(path: str | os.PathLike) -> Path:
+    """The file a plot asked for as ``path`` will really be written to; DifnavError (exit 2) if it cannot be.
+
+    The extension picks the format (any case; ``plot_formats()``). No extension (``noext``, ``out.``)
+    means PNG, written to ``noext.png``: the same file savefig would pick, but named here so the caller
+    can print it and savefig never has to guess. Refused: an unknown extension, an existing directory,
+    a parent folder that does not exist. Meant to be called before any work, so a run is not lost to a
+    bad plot name.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise DifnavError(f"{p}: cannot write the plot: is a directory", exit_code=2)
+    # os.path.splitext, as savefig uses it: "out." and ".png" have no extension for it
+    stem, ext = os.path.splitext(str(p))
+    if not ext[1:]:
+        p = Path(stem.rstrip(".") + "." + DEFAULT_FORMAT)
+        if p.is_dir():
+            raise DifnavError(f"{p}: cannot write the plot: is a directory", exit_code=2)
+    else:
+        formats = plot_formats()
+        if ext[1:].lower() not in formats:
+            raise DifnavError(f"{p}: cannot write the plot as {ext}: use one of {', '.join('.' + f for f in formats)}",
+                              exit_code=2)
+    parent = p.parent
+    if not parent.is_dir():
+        raise DifnavError(f"{p}: cannot write the plot: no such folder {parent}", exit_code=2)
+    return p
 
 
 def _pyplot():
@@ -48,9 +94,31 @@ def _draw_world(ax, world) -> None:
     ax.plot(world.goal[0], world.goal[1], "k*", markersize=12, label="goal")
 
 
+#: Least span of each axis of a path drawn without a world (m): a straight run along x stays readable.
+MIN_SPAN_M = 1.0
+
+
+def path_limits(xy: np.ndarray, goal: Sequence[float] | None = None,
+                min_span: float = MIN_SPAN_M) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(xlim, ylim) in m holding the path xy (n x 2) and the goal, each at least ``min_span`` wide."""
+    pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if goal is not None:
+        pts = np.vstack([pts, np.asarray(goal, dtype=float).reshape(1, 2)])
+    lims = []
+    for k in (0, 1):
+        lo, hi = float(pts[:, k].min()), float(pts[:, k].max())
+        pad = max((min_span - (hi - lo)) / 2.0, 0.05 * (hi - lo))
+        lims.append((lo - pad, hi + pad))
+    return lims[0], lims[1]
+
+
 def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np.ndarray, names: Sequence[str],
-                R: np.ndarray, title: str = "") -> None:
-    """Save the two-panel figure. t (s, n), xy (m, n x 2), lead (index into names, n), R (n x k, unscaled)."""
+                R: np.ndarray, title: str = "", goal: Sequence[float] | None = None) -> None:
+    """Save the two-panel figure. t (s, n), xy (m, n x 2), lead (index into names, n), R (n x k, unscaled).
+
+    ``goal`` (x, y in m) is marked when there is no world (whose own goal is drawn otherwise): a live
+    run's goal comes from its log header.
+    """
     plt = _pyplot()
     fig, (ax, axr) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
     if world is not None:
@@ -61,6 +129,12 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
             ax.scatter(xy[mask, 0], xy[mask, 1], s=4, color=COLOURS.get(name, f"C{k}"), label=name)
     if world is None and len(xy):
         ax.plot(xy[0, 0], xy[0, 1], "ks", markersize=6, label="start")
+    if world is None and goal is not None:
+        ax.plot(goal[0], goal[1], "k*", markersize=12, label="goal")
+    if world is None and len(xy):
+        xlim, ylim = path_limits(xy, goal)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -88,15 +162,21 @@ def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "") -
 
 
 def plot_log(path: str | Path, log, world=None) -> None:
-    """Plot from a parsed run log (``difnav_cli.runlog.RunLog``)."""
+    """Plot from a parsed run log (``difnav_cli.runlog.RunLog``, whose read checked every field used here).
+
+    Without a world, the header's goal (m) is marked.
+    """
     if not log.steps:
         raise DifnavError("nothing to plot: the log has no steps")
+    if "controllers" not in log.steps[0]:
+        raise DifnavError("nothing to plot: the log's steps have no controllers")
     names = list(log.steps[0]["controllers"].keys())
     t = np.array([s["t"] for s in log.steps])
     xy = np.array([s["pose"][:2] for s in log.steps])
     lead = np.array([int(np.argmax([s["controllers"][n]["share_w"] for n in names])) for s in log.steps])
     R = np.array([[s["controllers"][n]["R"] for n in names] for s in log.steps])
-    plot_series(path, world, t, xy, lead, names, R, "")
+    goal = (log.header or {}).get("goal")
+    plot_series(path, world, t, xy, lead, names, R, "", goal=goal)
 
 
 def plot_paths(path: str | Path, world, paths: dict, title: str = "") -> None:

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from difnav_cli.cli.common import cli_errors
+from difnav_cli.cli.common import cli_errors, err_console
 from difnav_cli.cli.live import summary_table
 
 
@@ -16,9 +16,18 @@ def register(app: typer.Typer) -> None:
     app.command("report", no_args_is_help=True)(report)
 
 
+def report_title(name: str, header: dict | None) -> str:
+    """The table title: the log's file name, then the header's mode and world (or port), the parts it has."""
+    header = header or {}
+    parts = [part for part in (header.get("mode"), header.get("world") or header.get("port")) if part]
+    return f"{name} — {' '.join(parts)}" if parts else name
+
+
 def report(
     log: Path = typer.Argument(..., help="A run log written by `difnav sim --log` or `difnav run --log`."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances."),
+    plot: Optional[Path] = typer.Option(
+        None, "--plot", help="Save a picture of the path and covariances; the extension picks the format "
+                             "(png, pdf, svg, ...), none means PNG (FILE.png)."),
     world: Optional[Path] = typer.Option(None, "--world", help="World to draw under the path (default: the log's)."),
 ) -> None:
     """Recompute and print the indexes of Table 3 (safety, average velocity, smoothness, distance, time)."""
@@ -27,6 +36,18 @@ def report(
 
     console = Console(highlight=False)
     with cli_errors():
+        # Everything the user named is checked before the log is read: a bad plot name or world file
+        # is a one-line error, not a traceback (or a silently empty plot) after the report.
+        plot_path = None
+        w = None
+        if plot is not None:
+            from difnav_cli.plot import check_plot_path
+
+            plot_path = check_plot_path(plot)
+        if world is not None:
+            from difnav_cli.sim.world import load_world
+
+            w = load_world(world)
         rl = read_log(log)
         samples = []
         for s in rl.steps:
@@ -36,17 +57,21 @@ def report(
         outcome = (rl.summary or {}).get("outcome", "incomplete (no summary record)")
         if rl.truncated:
             outcome += ", last line truncated"
-        title = f"{log.name}" + (f" — {rl.header.get('mode', '')} {rl.header.get('world') or rl.header.get('port', '')}"
-                                 if rl.header else "")
-        console.print(summary_table(ind, outcome, title=title))
-        if plot is not None:
+        console.print(summary_table(ind, outcome, title=report_title(log.name, rl.header)))
+        if plot_path is not None:
+            from difnav_cli.errors import DifnavError
             from difnav_cli.plot import plot_log
 
-            w = None
-            wpath = world or (Path(rl.header["world"]) if rl.header and rl.header.get("world") else None)
-            if wpath is not None and wpath.exists():
+            logged = (rl.header or {}).get("world")
+            if w is None and logged:
                 from difnav_cli.sim.world import load_world
 
-                w = load_world(wpath)
-            plot_log(plot, rl, w)
-            console.print(f"plot: {plot}")
+                # The header's path is relative to where the run was started: a log read elsewhere
+                # still plots, without the world, and says so.
+                try:
+                    w = load_world(logged)
+                except DifnavError as exc:
+                    err_console.print(f"difnav: warning: the log's world {exc}; plotting without it "
+                                      "(--world FILE draws one)", markup=False)
+            plot_log(plot_path, rl, w)
+            console.print(f"plot: {plot_path}")

@@ -1,0 +1,149 @@
+"""`difnav report` on odd input: plot paths, world files, incomplete logs; and the plot path check."""
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from difnav_cli.cli.app import app
+from difnav_cli.errors import DifnavError
+
+runner = CliRunner()
+TINY = "tests/data/worlds/tiny.yaml"
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    log = tmp_path_factory.mktemp("report") / "run.jsonl"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(log)])
+    assert res.exit_code == 0, res.output
+    return log
+
+
+def test_report_of_a_step_without_a_pose_is_one_line_naming_the_line(tmp_path):
+    log = tmp_path / "x.jsonl"
+    log.write_text('{"type":"header"}\n{"type":"step","t":0}\n')
+    res = runner.invoke(app, ["report", str(log)])
+    assert res.exit_code == 1 and f"{log}:2:" in res.output and "pose" in res.output
+    assert res.exception is None or isinstance(res.exception, SystemExit)
+
+
+# --- check_plot_path -------------------------------------------------------------------------------
+
+def check_plot_path(path):
+    from difnav_cli.plot import check_plot_path as check
+
+    return check(path)
+
+
+@pytest.mark.parametrize("name, real", [
+    ("out.png", "out.png"),
+    ("out.PDF", "out.PDF"),
+    ("out.svg", "out.svg"),
+    ("noext", "noext.png"),   # no extension: a PNG, and the name says so
+    ("out.", "out.png"),
+])
+def test_check_plot_path_gives_the_file_really_written(tmp_path, name, real):
+    assert check_plot_path(tmp_path / name) == tmp_path / real
+
+
+def test_check_plot_path_rejects_what_savefig_cannot_write(tmp_path):
+    (tmp_path / "adir.png").mkdir()
+    for bad, needle in [(tmp_path / "out.txt", ".txt"), (tmp_path / "adir.png", "directory"),
+                        (tmp_path / "no" / "dir.png", "no such folder")]:
+        with pytest.raises(DifnavError) as e:
+            check_plot_path(bad)
+        msg = str(e.value)
+        assert e.value.exit_code == 2 and needle in msg and str(bad) in msg and "\n" not in msg
+
+
+def test_the_supported_list_is_matplotlibs_when_it_is_there(tmp_path):
+    pytest.importorskip("matplotlib")
+    # jpg and tiff are savefig formats beyond the png/pdf/svg fallback
+    assert check_plot_path(tmp_path / "a.jpg").suffix == ".jpg"
+    assert check_plot_path(tmp_path / "a.tiff").suffix == ".tiff"
+
+
+def test_report_refuses_an_unwritable_plot_before_any_work(tmp_path, sim_log):
+    res = runner.invoke(app, ["report", str(sim_log), "--plot", str(tmp_path / "out.txt")])
+    assert res.exit_code == 2 and "out.txt" in res.output and "Traceback" not in res.output
+    assert "Safety" not in res.output  # the table was not printed: nothing was done
+    assert not (tmp_path / "out.txt").exists()
+
+
+def test_report_plot_without_extension_prints_the_file_it_wrote(tmp_path, sim_log):
+    pytest.importorskip("matplotlib")
+    res = runner.invoke(app, ["report", str(sim_log), "--plot", str(tmp_path / "noext")], terminal_width=400)
+    assert res.exit_code == 0, res.output
+    assert f"plot: {tmp_path / 'noext.png'}" in res.output
+    assert (tmp_path / "noext.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- --world ---------------------------------------------------------------------------------------
+
+def test_report_with_a_missing_world_is_a_usage_error(tmp_path, sim_log):
+    res = runner.invoke(app, ["report", str(sim_log), "--world", str(tmp_path / "nope.yaml"),
+                              "--plot", str(tmp_path / "rw.png")])
+    assert res.exit_code == 2 and "nope.yaml: no such file" in res.output
+    assert not (tmp_path / "rw.png").exists()
+
+
+def test_report_with_an_invalid_world_prints_its_diagnostics(tmp_path, sim_log):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\n")  # no start, no goal
+    res = runner.invoke(app, ["report", str(sim_log), "--world", str(bad), "--plot", str(tmp_path / "rw.png")])
+    assert res.exit_code == 1 and "bad.yaml" in res.output and "start" in res.output
+    assert "Safety" not in res.output  # checked before the log is read and reported
+    assert not (tmp_path / "rw.png").exists()
+
+
+# --- incomplete logs -------------------------------------------------------------------------------
+
+def test_header_only_log_has_no_empty_title_part(tmp_path):
+    log = tmp_path / "minhead.jsonl"
+    log.write_text('{"type":"header"}\n')
+    res = runner.invoke(app, ["report", str(log)], terminal_width=400)
+    assert res.exit_code == 0, res.output
+    assert "minhead.jsonl — outcome: incomplete" in res.output
+
+
+def test_report_title_names_mode_and_world_or_port():
+    from difnav_cli.cli.report_cmd import report_title
+
+    assert report_title("a.jsonl", None) == "a.jsonl"
+    assert report_title("a.jsonl", {}) == "a.jsonl"
+    assert report_title("a.jsonl", {"mode": "run"}) == "a.jsonl — run"
+    assert report_title("a.jsonl", {"port": "/dev/ttyS0"}) == "a.jsonl — /dev/ttyS0"
+    assert report_title("a.jsonl", {"mode": "sim", "world": "w.yaml", "port": "p"}) == "a.jsonl — sim w.yaml"
+
+
+def test_the_plot_of_a_live_log_marks_the_headers_goal(tmp_path, sim_log, monkeypatch):
+    pytest.importorskip("matplotlib")
+    import difnav_cli.plot as plot
+    from difnav_cli.runlog import read_log
+
+    # A live log: steps as a run writes them, the header has a port and a goal but no world.
+    lines = sim_log.read_text().splitlines()
+    live = tmp_path / "live.jsonl"
+    header = {"type": "header", "mode": "run", "port": "/dev/ttyS0", "goal": [1.5, 0.25]}
+    live.write_text("\n".join([json.dumps(header)] + lines[1:]) + "\n")
+    figures = []
+    monkeypatch.setattr(plot, "_save", lambda plt, fig, path: figures.append(fig))
+    plot.plot_log(tmp_path / "live.png", read_log(live))
+    ax = figures[0].axes[0]
+    goal = [ln for ln in ax.get_lines() if ln.get_label() == "goal"]
+    assert len(goal) == 1 and list(goal[0].get_xdata()) == [1.5] and list(goal[0].get_ydata()) == [0.25]
+
+
+def test_a_path_without_a_world_keeps_a_readable_span():
+    import numpy as np
+
+    from difnav_cli.plot import path_limits
+
+    # Straight along x from 0 to 4 m: x padded by 5% of its span, y widened to the 1 m least span.
+    xlim, ylim = path_limits(np.array([[0.0, 0.0], [4.0, 0.0]]))
+    assert xlim == pytest.approx((-0.2, 4.2)) and ylim == pytest.approx((-0.5, 0.5))
+    # The goal counts: a goal 2 m to the side widens y to hold it.
+    _, ylim = path_limits(np.array([[0.0, 0.0], [4.0, 0.0]]), goal=(4.0, 2.0))
+    assert ylim == pytest.approx((-0.1, 2.1))
