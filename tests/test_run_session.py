@@ -158,7 +158,7 @@ def test_wheel_stall_stops_the_session(rulebase):
     try:
         res = session(srv, rulebase, world.goal, max_time=8.0)
         assert res.outcome == "stall" and EXIT_CODES["stall"] == 3
-        assert "wheel stall" in res.message
+        assert "wheel stall (left and right wheels) at t = " in res.message  # the emulator stalls both
         assert body.collisions >= 1
         # The body stopped with its edge at the wall: centre 0.25 m (radius) from x = 0.5, within a cell.
         assert body.true_pose.x == pytest.approx(0.25, abs=world.grid.resolution + 0.01)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import sys
 from pathlib import Path
@@ -75,3 +76,25 @@ def default_rules_path() -> Path:
 
 def stdout_is_terminal() -> bool:
     return sys.stdout.isatty()
+
+
+def finite(value: float | None) -> float | None:
+    """typer callback: refuse inf (and nan) where typer's min/max let them through (``--max-time inf``
+    would never end a run that misses its goal; ``--range-sigma inf`` makes every reading garbage)."""
+    if value is not None and not math.isfinite(value):
+        raise typer.BadParameter(f"expected a finite number, but got {value}")
+    return value
+
+
+def refuse_to_overwrite(output: Path | None, option: str, *inputs: Path | None) -> None:
+    """A usage error if ``output`` (written by the command) is one of its ``inputs`` (read by it)."""
+    if output is None:
+        return
+    try:
+        out = output.resolve()
+    except OSError:
+        return
+    for path in inputs:
+        if path is not None and path.exists() and out == path.resolve():
+            raise DifnavError(f"{option} {output} is an input file of this command: refusing to overwrite it",
+                              exit_code=EXIT_USAGE)

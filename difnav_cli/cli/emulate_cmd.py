@@ -16,13 +16,16 @@ def register(app: typer.Typer) -> None:
     app.command("emulate")(emulate)
 
 
+LISTEN_DEFAULT = "tcp://127.0.0.1:8101"
+
+
 def emulate(
     world: Optional[Path] = typer.Option(None, "--world", "-w",
                                          help="World file (worlds/*.yaml); free space with 5 m sonar if omitted."),
-    listen: str = typer.Option("tcp://127.0.0.1:8101", "--listen",
+    listen: str = typer.Option(LISTEN_DEFAULT, "--listen",
                                help="TCP address to serve (loopback by default; port 0 picks a free one)."),
     pty: bool = typer.Option(False, "--pty", help="Serve over a pseudo-terminal instead of TCP; prints its path."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the sonar noise."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sonar noise."),
     sonar_per_sip: int = typer.Option(16, "--sonar-per-sip", min=0, max=16,
                                       help="Sonar readings per SIP (real firmware sends only a few)."),
     log_commands: Optional[Path] = typer.Option(None, "--log-commands",
@@ -39,7 +42,9 @@ def emulate(
 ) -> None:
     """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
 
-    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM.
+    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM. Between
+    sessions the robot brakes to rest and stays where it stopped, as a real one does: restart the
+    emulator for a fresh start at the world's start pose.
     Exit codes: 0 stopped, 1 invalid world, 2 usage or I/O error.
     """
     import threading
@@ -48,12 +53,16 @@ def emulate(
 
     log_fh = None
     with cli_errors():
+        if pty and listen != LISTEN_DEFAULT:
+            from difnav_cli.errors import DifnavError
+
+            raise DifnavError("--pty and --listen are alternatives: give one of them", exit_code=2)
         host, port = ("127.0.0.1", 0) if pty else parse_listen(listen)
         w = None
         if world is not None:
-            from difnav_cli.sim.world import load_world
+            from difnav_cli.sim.world import load_runnable_world
 
-            w = load_world(world)
+            w = load_runnable_world(world)
         if log_commands is not None:
             try:
                 log_fh = open(log_commands, "a", encoding="utf-8")

@@ -83,7 +83,8 @@ class LiveView:
                 self._live.update(step_table(rec, t, pose, status), refresh=True)
                 self._last_draw = now
         elif force or t - self._last_plain >= self.plain_every - 1e-9:
-            self.console.print(plain_line(rec, t, pose), highlight=False, soft_wrap=True)
+            # markup=False: "R[corridor]=..." is text, not a rich style tag (which would be swallowed)
+            self.console.print(plain_line(rec, t, pose), highlight=False, soft_wrap=True, markup=False)
             self._last_plain = t
 
     def __exit__(self, *exc: object) -> None:
@@ -94,7 +95,10 @@ class LiveView:
 
 def summary_table(ind: Indexes, outcome: str, title: str = "Performance indexes (paper's Table 3)") -> Table:
     """This run's indexes beside the paper's obtained and ideal values."""
-    table = Table(title=f"{title} — outcome: {outcome}", header_style="bold")
+    # The paper measured one world, its office (worlds/office.yaml): its columns are that run's figures
+    # whatever the world of this one; the caption says so (a wider header would wrap the title).
+    table = Table(title=f"{title} — outcome: {outcome}", header_style="bold",
+                  caption="paper, ideal: the paper's office experiment (Table 3)")
     for col in ("index", "this run", "paper", "ideal"):
         table.add_column(col, justify="left" if col == "index" else "right")
     rows = [

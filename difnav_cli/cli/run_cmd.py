@@ -11,7 +11,8 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path, err_console
+from difnav_cli.cli.common import (SigtermAsInterrupt, cli_errors, default_rules_path, err_console, finite,
+                                   refuse_to_overwrite)
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
 
@@ -54,7 +55,8 @@ def run(
     log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances at the end."),
     no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
-    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="End the session after this many seconds."),
+    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, callback=finite,
+                                             help="End the session after this many seconds."),
     factors: Optional[str] = typer.Option(None, "--factors", help="Conversion factors DIST,ANGLE,VEL,RANGE,DIFF for a robot "
                                           "subclass difnav does not know (mm/unit, rad/unit, (mm/s)/unit, mm/unit, DiffConv; "
                                           "from its ARIA parameter file), e.g. 0.84,0.001534,1,0.268,0.0056 for a p2dx."),
@@ -75,7 +77,13 @@ def run(
     console = Console(highlight=False)
     with cli_errors():
         g = _parse_goal(goal)
+        from difnav_cli.robot import p2os
+
+        if host_baud is not None and host_baud not in p2os.HOSTBAUD_RATES.values():
+            raise DifnavError(f"--host-baud expects one of {sorted(p2os.HOSTBAUD_RATES.values())}, "
+                              f"but got {host_baud}", exit_code=2)
         rules_path = rules or default_rules_path()
+        refuse_to_overwrite(log, "--log", rules_path)
         rb = load_rulebase(rules_path)
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))

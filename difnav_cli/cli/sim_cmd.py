@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path
+from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path, finite, refuse_to_overwrite
 from difnav_cli.cli.live import LiveView, summary_table
 
 
@@ -22,32 +22,35 @@ def register(app: typer.Typer) -> None:
 def sim(
     world: Path = typer.Option(..., "--world", "-w", help="World file (worlds/*.yaml)."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the sonar noise, dropouts and odometry drift."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sonar noise, dropouts and odometry drift."),
     fast: bool = typer.Option(False, "--fast", help="Run as fast as possible instead of in real time."),
     no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
     log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances (needs matplotlib)."),
-    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, help="Time limit in simulated seconds (default: the world's)."),
+    max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, callback=finite,
+                                             help="Time limit in simulated seconds (default: the world's)."),
     ideal_sonar: bool = typer.Option(False, "--ideal-sonar", help="Sonar without noise, specular loss or dropouts."),
     fusion: Optional[str] = typer.Option(None, "--fusion", help="Fusion strategy by name (default: the rule base's, dif)."),
-    range_sigma: Optional[float] = typer.Option(None, "--range-sigma", min=0.0, help="Sonar Gaussian range noise, m (overrides the world's)."),
+    range_sigma: Optional[float] = typer.Option(None, "--range-sigma", min=0.0, callback=finite,
+                                                help="Sonar Gaussian range noise, m (overrides the world's)."),
     dropout: Optional[float] = typer.Option(None, "--dropout", min=0.0, max=1.0, help="Probability a sonar reading is lost (overrides the world's)."),
     specular_deg: Optional[float] = typer.Option(None, "--specular-deg", min=0.1, max=90.0, help="Incidence beyond which a ray gets no echo, deg; 90 = never (overrides the world's)."),
 ) -> None:
-    """Simulate the robot in WORLD under a rule base and report the paper's indexes (Table 3).
+    """Simulate the robot in the --world file under a rule base and report the paper's indexes (Table 3).
 
     Exit codes: 0 goal reached, 3 collision, 4 time limit, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/I-O.
     """
     from difnav_cli.config.rulebase import load_rulebase
     from difnav_cli.runlog import RunLogWriter
     from difnav_cli.sim.runner import EXIT_CODES, Simulation
-    from difnav_cli.sim.world import load_world
+    from difnav_cli.sim.world import load_runnable_world
 
     console = Console(highlight=False)
     with cli_errors():
         rules_path = rules or default_rules_path()
+        refuse_to_overwrite(log, "--log", world, rules_path)
         rb = load_rulebase(rules_path)
-        w = load_world(world)
+        w = load_runnable_world(world, rb.robot.radius)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
                                        ("specular_deg", specular_deg)) if v is not None}
         if overrides:

@@ -38,6 +38,8 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS) -> int:
             n_err += len(exc.errors)
             continue
         diags, length = check_world(world, radius)
+        for d in world.warnings:
+            typer.echo(d.format())
         for d in diags:
             typer.echo(d.format())
         n_err += sum(d.severity == "error" for d in diags)

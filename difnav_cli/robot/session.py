@@ -83,7 +83,9 @@ def run_session(
                     if state.stalled:
                         link.send_velocity(0.0, 0.0)
                         outcome = "stall"
-                        message = f"wheel stall (left {state.left_stalled}, right {state.right_stalled}) at t = {t:.1f} s"
+                        wheels = " and ".join(n for n, on in (("left", state.left_stalled),
+                                                               ("right", state.right_stalled)) if on)
+                        message = f"wheel stall ({wheels} wheel{'s' * (' and ' in wheels)}) at t = {t:.1f} s"
                     elif rec.goal_reached:
                         link.send_velocity(0.0, 0.0)
                         outcome = "goal"

@@ -79,6 +79,8 @@ class World:
     obstacles: tuple[Obstacle, ...] = ()
     #: (line, column) of the start and goal entries, for diagnostics of ``check_world``.
     marks: dict = field(default_factory=dict, compare=False, repr=False)
+    #: Warnings found while loading (a valid world may have some, e.g. W204); ``worlds check`` prints them.
+    warnings: tuple[Diagnostic, ...] = field(default=(), compare=False, repr=False)
 
 
 def load_world(path: str | os.PathLike) -> World:
@@ -213,7 +215,7 @@ def _build(r: Reader, path: str) -> World:
     return World(name=name, description=description, grid=grid,
                  start=Pose(start[0], start[1], math.radians(start[2])), goal=(goal[0], goal[1]),
                  time_limit=time_limit, sonar=sonar, odometry=odometry, path=path,
-                 obstacles=tuple(obstacles), marks=marks)
+                 obstacles=tuple(obstacles), marks=marks, warnings=tuple(r.sorted_diagnostics()))
 
 
 def _inside(r: Reader, node, where: str, p, bounds) -> None:
@@ -273,14 +275,12 @@ def _block_indent(node) -> int:
     return len(line) - len(line.lstrip(" "))
 
 
-def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], float | None]:
-    """Semantic checks of ``worlds check``: (diagnostics, shortest path length m or None).
+def check_placement(world: World, radius: float = 0.25) -> list[Diagnostic]:
+    """E202 diagnostics: start or goal inside an obstacle or closer to one than ``radius`` (m).
 
-    E202 start/goal inside an obstacle or closer to one than ``radius`` (m); E203 no collision-free
-    path for a disc of that radius.
+    A run from such a start collides before its first step; ``sim``, ``compare`` and ``emulate``
+    refuse it as an invalid world, like ``worlds check``.
     """
-    from difnav_cli.sim.paths import shortest_path_length
-
     diags: list[Diagnostic] = []
     g = world.grid
     for key, (x, y) in (("start", (world.start.x, world.start.y)), ("goal", world.goal)):
@@ -294,8 +294,33 @@ def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], f
             diags.append(Diagnostic(world.path, line, col, "error", "E202",
                                     f"'{key}': ({x:g}, {y:g}) is {c:.3f} m from an obstacle, closer than the "
                                     f"robot radius {radius:g} m"))
+    return diags
+
+
+def load_runnable_world(path: str | os.PathLike, radius: float = 0.25) -> World:
+    """``load_world`` plus ``check_placement``: a world a run can start in (ConfigError otherwise).
+
+    No path search: a world without a way to the goal (a trap) is a legitimate experiment.
+    """
+    world = load_world(path)
+    diags = check_placement(world, radius)
+    if diags:
+        raise ConfigError(diags)
+    return world
+
+
+def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], float | None]:
+    """Semantic checks of ``worlds check``: (diagnostics, shortest path length m or None).
+
+    E202 start/goal inside an obstacle or closer to one than ``radius`` (m); E203 no collision-free
+    path for a disc of that radius.
+    """
+    from difnav_cli.sim.paths import shortest_path_length
+
+    diags = check_placement(world, radius)
     if diags:
         return diags, None
+    g = world.grid
     length = shortest_path_length(g, (world.start.x, world.start.y), world.goal, radius)
     if length is None:
         line, col = world.marks.get("goal", (0, 0))

@@ -1,0 +1,99 @@
+"""Bad command-line input to sim, emulate, run and worlds: one line and a non-zero exit, never a traceback
+or a run that cannot mean anything (findings of a QA pass over every command)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from difnav_cli.cli.app import app
+
+runner = CliRunner()
+TINY = "tests/data/worlds/tiny.yaml"
+
+
+def _over_start(tmp_path, rect="[-0.2, -0.2, 0.2, 0.2]") -> Path:
+    world = tmp_path / "overstart.yaml"
+    text = Path(TINY).read_text()
+    world.write_text(text.replace("obstacles:\n", f"obstacles:\n  - rect: {rect}\n", 1))
+    return world
+
+
+def _no_traceback(res) -> None:
+    assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
+    assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("args", [
+    ["--seed", "-1"],  # numpy's generator refuses negative seeds: it was a traceback
+    ["--max-time", "inf"],  # a run that misses its goal would never end
+    ["--range-sigma", "inf"],  # every reading garbage
+    ["--max-time", "nan"],
+])
+def test_sim_refuses_seeds_and_values_that_cannot_work(args):
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", *args])
+    _no_traceback(res)
+    assert res.exit_code == 2, res.output
+
+
+@pytest.mark.parametrize("rect,what", [("[-0.2, -0.2, 0.2, 0.2]", "inside an obstacle"),
+                                       ("[0.1, -0.2, 0.3, 0.2]", "closer than the robot radius")])
+def test_sim_refuses_a_world_whose_start_collides(tmp_path, rect, what):
+    world = _over_start(tmp_path, rect)
+    res = runner.invoke(app, ["sim", "--world", str(world), "--fast", "--no-live"])
+    _no_traceback(res)
+    assert res.exit_code == 1 and "E202" in res.output and what in res.output, res.output
+    assert "outcome" not in res.output  # refused before a run, not a run that collides at t = 0
+
+
+def test_sim_will_not_write_its_log_over_its_world(tmp_path):
+    world = tmp_path / "w.yaml"
+    world.write_text(Path(TINY).read_text())
+    before = world.read_text()
+    res = runner.invoke(app, ["sim", "--world", str(world), "--fast", "--no-live", "--log", str(world)])
+    assert res.exit_code == 2 and "refusing to overwrite" in res.output
+    assert world.read_text() == before
+
+
+def test_emulate_refuses_a_negative_seed_a_colliding_start_and_two_transports(tmp_path):
+    res = runner.invoke(app, ["emulate", "--seed", "-1", "--listen", "tcp://127.0.0.1:0"])
+    assert res.exit_code == 2
+    res = runner.invoke(app, ["emulate", "--world", str(_over_start(tmp_path)), "--listen", "tcp://127.0.0.1:0"])
+    assert res.exit_code == 1 and "E202" in res.output
+    res = runner.invoke(app, ["emulate", "--pty", "--listen", "tcp://127.0.0.1:0"])
+    assert res.exit_code == 2 and "alternatives" in res.output
+
+
+def test_run_refuses_a_host_baud_the_robot_has_not_got_before_opening_the_port():
+    # the port does not exist: had the baud check come after opening it, this would be a port error
+    res = runner.invoke(app, ["run", "--robot", "/dev/nonexistent-difnav", "--goal", "1,0", "--no-live",
+                              "--host-baud", "12345"])
+    _no_traceback(res)
+    assert res.exit_code == 2 and "--host-baud expects one of [9600, 19200, 38400, 57600, 115200]" in res.output
+    res = runner.invoke(app, ["run", "--robot", "/dev/nonexistent-difnav", "--goal", "1,0", "--max-time", "inf"])
+    assert res.exit_code == 2
+
+
+def test_worlds_check_shows_the_warnings_of_a_valid_world(tmp_path):
+    world = tmp_path / "map.yaml"
+    world.write_text("start: {x: 0.5, y: 0.5, heading_deg: 0}\ngoal: {x: 2.0, y: 0.5}\n"
+                     "map:\n  origin: [0, 0]\n  cell: 0.25\n  rows: |\n    ..........\n    ..........\n")
+    res = runner.invoke(app, ["worlds", "check", str(world)])
+    assert res.exit_code == 0, res.output
+    assert "W204" in res.output and ": ok:" in res.output
+
+
+def test_plain_lines_name_each_controller_covariance(tmp_path):
+    # "R[corridor]=..." went through rich markup, which took "[corridor]" for a style and dropped it
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast"])
+    assert res.exit_code == 0, res.output
+    line = next(ln for ln in res.output.splitlines() if ln.startswith("t="))
+    for name in ("corridor", "point_to_point", "obstacle_avoidance", "wall_following"):
+        assert f"R[{name}]=" in line
+
+
+def test_summary_columns_say_the_paper_measured_the_office():
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live"])
+    assert res.exit_code == 0 and "paper, ideal: the paper's office experiment (Table 3)" in res.output
