@@ -4,6 +4,8 @@ import csv
 import json
 import math
 
+from pathlib import Path
+
 import pytest
 from typer.testing import CliRunner
 
@@ -64,11 +66,15 @@ def test_unknown_strategy_is_a_usage_error():
 
 def test_worlds_from_the_option_and_after_it_all_run(tmp_path):
     # `-w worlds/*.yaml` expands to one option value and more arguments: every file must run
+    other = tmp_path / "x" / "tiny.yaml"  # the same name in another folder: told apart by its path
+    other.parent.mkdir()
+    other.write_text(Path(TINY).read_text())
     out = tmp_path / "r.csv"
-    res = runner.invoke(app, ["compare", "-w", TINY, TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1",
-                              "--out", str(out)])
+    res = runner.invoke(app, ["compare", "-w", TINY, str(other), "--fusion", "priority", "--seeds", "1",
+                              "--jobs", "1", "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert len(list(csv.DictReader(out.open()))) == 2
+    assert "worlds/tiny " in res.output and "x/tiny " in res.output  # row labels that tell them apart
     res = runner.invoke(app, ["compare", TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1"])
     assert res.exit_code == 0 and "1 of 1 runs" in res.output
 
@@ -76,3 +82,21 @@ def test_worlds_from_the_option_and_after_it_all_run(tmp_path):
 def test_no_world_is_a_usage_error():
     res = runner.invoke(app, ["compare", "--fusion", "dif", "--seeds", "1"])
     assert res.exit_code == 2 and "no world given" in res.output
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--fusion", ""], "names no strategy"),
+    (["--fusion", "dif,,dif"], "given more than once: dif"),
+    (["--fusion", "dif", TINY], "world given more than once"),
+])
+def test_runs_that_would_count_nothing_or_twice_are_usage_errors(args, message):
+    res = runner.invoke(app, ["compare", TINY, "--seeds", "1", "--jobs", "1", *args])
+    assert res.exit_code == 2 and message in res.output, res.output
+
+
+def test_a_world_whose_start_is_in_an_obstacle_is_refused_before_any_run(tmp_path):
+    bad = tmp_path / "overstart.yaml"
+    text = Path(TINY).read_text()
+    bad.write_text(text.replace("obstacles:\n", "obstacles:\n  - rect: [-0.2, -0.2, 0.2, 0.2]\n", 1))
+    res = runner.invoke(app, ["compare", str(bad), "--fusion", "dif", "--seeds", "1", "--jobs", "1"])
+    assert res.exit_code == 1 and "E202" in res.output and "'start'" in res.output

@@ -24,6 +24,19 @@ def _fmt(mean: float, std: float, digits: int) -> str:
     return f"{mean:.{digits}f}±{std:.{digits}f}"
 
 
+def _labels(worlds: list[str]) -> dict[str, str]:
+    """Row label per world file: its name without .yaml, with as many parent folders as it takes to
+    tell apart files of the same name (worlds/tiny, x/tiny)."""
+    parts = {w: Path(w).resolve().with_suffix("").parts for w in worlds}
+    label = {}
+    for w in worlds:
+        k = 1
+        while k < len(parts[w]) and sum(p[-k:] == parts[w][-k:] for p in parts.values()) > 1:
+            k += 1
+        label[w] = "/".join(parts[w][-k:])
+    return label
+
+
 def compare(
     worlds: Optional[List[Path]] = typer.Option(
         None, "--worlds", "-w", help="World file; repeat the option, or give more files after the options."),
@@ -43,7 +56,7 @@ def compare(
     from difnav_cli.errors import DifnavError
     from difnav_cli.fusion import FUSIONS
     from difnav_cli.registry import UnknownName
-    from difnav_cli.sim.world import load_world
+    from difnav_cli.sim.world import load_runnable_world, load_world
 
     console = Console(highlight=False)
     if not console.is_terminal:
@@ -53,13 +66,21 @@ def compare(
     with cli_errors():
         if not worlds:
             raise DifnavError("no world given: name world files with --worlds FILE or after the options", exit_code=2)
+        if not names:
+            raise DifnavError(f"--fusion names no strategy (one or more of {', '.join(sorted(FUSIONS.names()))})",
+                              exit_code=2)
         for n in names:
             if n not in FUSIONS:
                 raise DifnavError(str(UnknownName("fusion strategy", n, sorted(FUSIONS.names()))), exit_code=2)
+        # The same run twice would count twice in a row's success rate: a repeated name is a mistake.
+        for what, items in (("--fusion strategy", names), ("world", [str(Path(w).resolve()) for w in worlds])):
+            twice = sorted({x for x in items if items.count(x) > 1})
+            if twice:
+                raise DifnavError(f"{what} given more than once: {', '.join(twice)}", exit_code=2)
         rules_path = rules or default_rules_path()
-        load_rulebase(rules_path)  # fail fast, in this process, with diagnostics
+        rb = load_rulebase(rules_path)  # fail fast, in this process, with diagnostics
         for w in worlds:
-            load_world(w)
+            load_runnable_world(w, rb.robot.radius)
     plot_world = str(worlds[0]) if plot else None
     job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world)
     workers = jobs or default_workers()
@@ -74,8 +95,9 @@ def compare(
     for col in ("world", "fusion", "success", "coll.", "t/o", "safety mm", "clear. mm", "avg vel mm/s",
                 "smooth deg", "dist m", "time s"):
         table.add_column(col, justify="left" if col in ("world", "fusion") else "right")
+    label = _labels([str(w) for w in worlds])
     for r in rows:
-        table.add_row(Path(r["world"]).stem, r["fusion"], f"{r['success']}/{r['runs']}", str(r["collisions"]),
+        table.add_row(label.get(r["world"], Path(r["world"]).stem), r["fusion"], f"{r['success']}/{r['runs']}", str(r["collisions"]),
                       str(r["timeouts"]), _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0),
                       _fmt(r["clearance_mm_mean"], r["clearance_mm_std"], 0),
                       _fmt(r["average_velocity_mm_s_mean"], r["average_velocity_mm_s_std"], 0),
