@@ -5,7 +5,8 @@
 # junction into a short second corridor, and across a hall to the goal. The corridor centre-line
 # path is 17.0 m (the paper's ideal distance); the shortest collision-free path for the 0.25 m body
 # is about 15.5 m (`difnav worlds check worlds/office.yaml` prints it).
-# Units: metres, seconds, degrees where a key says _deg. Every key but start and goal is optional.
+# Units: metres, seconds, degrees where a key says _deg. Every top-level key but start and goal is optional
+# (start needs x, y and heading_deg; goal needs x and y).
 
 name: office                  # shown in the live view, logs and reports (default: the file name)
 description: >-
@@ -49,7 +50,7 @@ obstacles:
 sonar:
   range_sigma: 0.015          # m, >= 0: standard deviation of the Gaussian range noise
   dropout: 0.03               # probability 0..1 that a reading is lost (reads max range)
-  specular_deg: 70.0          # deg, 0..90: a ray meeting a surface beyond this angle from its normal
+  specular_deg: 70.0          # deg, > 0 and <= 90: a ray meeting a surface beyond this angle from its normal
                               #   gets no echo (90 = never specular)
   rays: 5                     # integer 1..15: rays sampling each sonar's cone
   cone_deg: 30.0              # deg, 0..90: full width of each sonar's beam

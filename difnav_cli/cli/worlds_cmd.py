@@ -115,7 +115,7 @@ def register(app: typer.Typer) -> None:
 
     @worlds.command("check")
     def _check(
-        files: List[Path] = typer.Argument(..., help="World files to check."),
+        files: List[Path] = typer.Argument(..., metavar="FILE", help="World files to check.", show_default=False),
         radius: float = typer.Option(ROBOT_RADIUS, "--radius", min=0.0, help="Robot radius (m) for clearance and paths."),
     ) -> None:
         """Validate worlds: schema (file:line:col), start/goal clearance, a collision-free path; print its length."""
