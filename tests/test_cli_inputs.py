@@ -97,3 +97,22 @@ def test_plain_lines_name_each_controller_covariance(tmp_path):
 def test_summary_columns_say_the_paper_measured_the_office():
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live"])
     assert res.exit_code == 0 and "paper, ideal: the paper's office experiment (Table 3)" in res.output
+
+
+@pytest.mark.parametrize("cmd", [
+    ["sim", "--world", TINY, "--fast", "--no-live"],
+    ["compare", TINY, "--fusion", "dif", "--seeds", "1", "--jobs", "1"],
+    ["run", "--robot", "/dev/nonexistent-difnav", "--goal", "1,0", "--no-live"],
+])
+def test_an_unwritable_plot_name_is_refused_before_the_run(tmp_path, cmd):
+    # it used to fail with matplotlib's traceback after the whole run (or session) had finished
+    res = runner.invoke(app, [*cmd, "--plot", str(tmp_path / "out.txt")])
+    _no_traceback(res)
+    assert res.exit_code == 2 and "cannot write the plot" in res.output, res.output
+    assert "outcome" not in res.output and "runs" not in res.output
+
+
+def test_a_plot_without_extension_is_reported_under_its_real_name(tmp_path):
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--plot", str(tmp_path / "noext")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "noext.png").is_file() and f"plot: {tmp_path / 'noext.png'}" in res.output.replace("\n", "")

@@ -106,6 +106,7 @@ def test_header_only_log_has_no_empty_title_part(tmp_path):
     res = runner.invoke(app, ["report", str(log)], terminal_width=400)
     assert res.exit_code == 0, res.output
     assert "minhead.jsonl — outcome: incomplete" in res.output
+    assert "nan" not in res.output  # no reading yet: the safety cell is '-', not 'nan mm'
 
 
 def test_report_title_names_mode_and_world_or_port():

@@ -111,7 +111,8 @@ def summary_table(ind: Indexes, outcome: str, title: str = "Performance indexes 
     for label, value, unit, key in rows:
         paper, ideal = PAPER_TABLE3[key]
         fmt = "{:.2f}" if unit in ("m", "deg", "s") else "{:.0f}"
-        table.add_row(label, f"{fmt.format(value)} {unit}", f"{fmt.format(paper)} {unit}", f"{fmt.format(ideal)} {unit}")
+        mine = f"{fmt.format(value)} {unit}" if math.isfinite(value) else "-"  # e.g. no sonar reading yet
+        table.add_row(label, mine, f"{fmt.format(paper)} {unit}", f"{fmt.format(ideal)} {unit}")
     if ind.clearance_mm is not None:
         table.add_row("True clearance (body)", f"{ind.clearance_mm:.0f} mm", "-", "-")
     return table

@@ -53,7 +53,7 @@ def run(
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     fusion: Optional[str] = typer.Option(None, "--fusion", help="Fusion strategy by name (default: the rule base's, dif)."),
     log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances at the end."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a picture of the path and covariances at the end; the extension picks the format, none = PNG."),
     no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, callback=finite,
                                              help="End the session after this many seconds."),
@@ -84,6 +84,10 @@ def run(
                               f"but got {host_baud}", exit_code=2)
         rules_path = rules or default_rules_path()
         refuse_to_overwrite(log, "--log", rules_path)
+        if plot is not None:  # before the run: an unwritable plot name must not cost a finished run
+            from difnav_cli.plot import check_plot_path
+
+            plot = check_plot_path(plot)
         rb = load_rulebase(rules_path)
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))

@@ -26,7 +26,7 @@ def sim(
     fast: bool = typer.Option(False, "--fast", help="Run as fast as possible instead of in real time."),
     no_live: bool = typer.Option(False, "--no-live", help="No live view (the summary is still printed)."),
     log: Optional[Path] = typer.Option(None, "--log", help="Write a JSON Lines run log here (flushed each cycle)."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a PNG of the path and covariances (needs matplotlib)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Save a picture of the path and covariances (needs matplotlib); the extension picks the format (.png, .pdf, .svg, ...), none = PNG."),
     max_time: Optional[float] = typer.Option(None, "--max-time", min=0.1, callback=finite,
                                              help="Time limit in simulated seconds (default: the world's)."),
     ideal_sonar: bool = typer.Option(False, "--ideal-sonar", help="Sonar without noise, specular loss or dropouts."),
@@ -49,6 +49,10 @@ def sim(
     with cli_errors():
         rules_path = rules or default_rules_path()
         refuse_to_overwrite(log, "--log", world, rules_path)
+        if plot is not None:  # before the run: an unwritable plot name must not cost a finished run
+            from difnav_cli.plot import check_plot_path
+
+            plot = check_plot_path(plot)
         rb = load_rulebase(rules_path)
         w = load_runnable_world(world, rb.robot.radius)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
