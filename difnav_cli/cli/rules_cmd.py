@@ -270,9 +270,9 @@ def register(app: typer.Typer) -> None:
         fmt: str = typer.Option("text", "--format", help="Output: text (one line per diagnostic) or json."),
     ) -> None:
         """Validate rule bases: schema, membership order and coverage, tables, singletons, limits."""
-        if fmt not in ("text", "json"):
-            typer.echo(f"error: --format: expected text or json, but got '{fmt}'", err=True)
-            raise typer.Exit(2)
+        with cli_errors():
+            if fmt not in ("text", "json"):
+                raise DifnavError(f"--format: expected text or json, but got '{fmt}'", exit_code=2)
         raise typer.Exit(check(files, strict=strict, fmt=fmt))
 
     @rules.command("show")
