@@ -227,3 +227,38 @@ def test_reader_from_path(tmp_path):
     p.write_text("v_max: 0.2\n")
     r = Reader(p)
     assert r.file == str(p) and r.read_params(r.root, RobotParams, "robot").v_max == 0.2
+
+
+# -- one diagnostic per problem -------------------------------
+def test_a_repeated_unknown_key_is_reported_once():
+    # 'a' twice: E002 at the second, E003 once (at the first); a second E003 said nothing new
+    r = reader("a: 1\na: 2\n")
+    r.mapping(r.root, "", optional=("b",))
+    got = sorted((d.code, d.line, d.column) for d in r.diagnostics)
+    assert got == [("E002", 2, 1), ("E003", 1, 1)]
+
+
+def test_a_missing_required_key_is_one_E005_not_also_an_E004_at_0_0():
+    # the value of a missing key is None; reading it must not add "expected a mapping, but got nothing"
+    r = reader("goal: {x: 1, y: 2}\n")
+    top = r.mapping(r.root, "", required=("start", "goal"))
+    assert r.mapping(top.get("start"), "start", required=("x", "y")) is None
+    assert r.number(top.get("start"), "start") is None
+    assert [(d.code, d.line, d.column) for d in r.diagnostics] == [("E005", 1, 1)]
+
+
+def test_none_for_a_key_not_reported_missing_is_still_an_error():
+    # without an E005 for it, None is the caller's mistake and must not pass silently
+    r = reader("x: 1\n")
+    r.mapping(None, "nowhere")
+    assert [d.code for d in r.diagnostics] == ["E004"]
+
+
+def test_a_world_without_start_has_a_single_diagnostic():
+    from difnav_cli.sim.world import load_world_text
+
+    with pytest.raises(ConfigError) as e:
+        load_world_text("goal: {x: 1, y: 1}\nbounds: [0, 0, 2, 2]\n", "w.yaml")
+    d = only(e.value)
+    assert (d.code, d.line, d.column) == ("E005", 1, 1) and "'start'" in d.message
+

@@ -15,7 +15,8 @@ API (``where`` is the dotted path used in messages, e.g. ``'controllers.corridor
 ``r.mapping(node, where, required=(), optional=(), extra=False) -> MappingView | None``
     E004 if not a mapping, E003 for a key outside required+optional (unless ``extra``), with
     "did you mean ...?", E005 for each missing required key (at the mapping's position), E004 for a
-    non-string key. ``MappingView``: ``.get(key)`` value node or None, ``.key_node(key)``, ``.keys()``,
+    non-string key. A repeated key is E002 (from ``yamlnodes``) and nothing more. The value of a key
+    reported missing is None; reading it with any helper records nothing (the E005 said it). ``MappingView``: ``.get(key)`` value node or None, ``.key_node(key)``, ``.keys()``,
     ``.items()`` (key, key node, value node) in file order, ``in``.
 ``r.sequence(node, where, min_len=None, max_len=None) -> list[Node] | None``
 ``r.string(node, where, choices=None)``, ``r.boolean(node, where)``
@@ -101,6 +102,9 @@ class Reader:
         self.file = doc.path
         self.root = doc.root
         self.diagnostics: list[Diagnostic] = list(doc.diagnostics)
+        # dotted paths of required keys already reported missing (E005): reading their absent value
+        # (None) must not add a second diagnostic at 0:0 for the same problem
+        self._missing: set[str] = set()
 
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> "Reader":
@@ -113,6 +117,9 @@ class Reader:
 
     def warning(self, node: Node | None, code: str, message: str) -> None:
         self.diagnostics.append(Diagnostic(self.file, *node_position(node), "warning", code, message))
+
+    def _reported_missing(self, node: Node | None, where: str) -> bool:
+        return node is None and where in self._missing
 
     @property
     def has_errors(self) -> bool:
@@ -130,10 +137,12 @@ class Reader:
     def mapping(self, node: Node | None, where: str, *, required: tuple[str, ...] | list[str] = (),
                 optional: tuple[str, ...] | list[str] = (), extra: bool = False) -> MappingView | None:
         if not isinstance(node, MappingNode):
-            self.error(node, "E004", f"'{where or 'document'}': expected a mapping, but got {node_kind(node)}")
+            if not self._reported_missing(node, where):
+                self.error(node, "E004", f"'{where or 'document'}': expected a mapping, but got {node_kind(node)}")
             return None
         known = list(required) + [k for k in optional if k not in required]
         entries: dict[str, tuple[Node, Node]] = {}
+        seen: set[str] = set()  # unknown keys too: a repeated one is already E002, one E003 is enough
         for knode, vnode in node.value:
             if isinstance(knode, ScalarNode) and knode.tag == _TAG + "merge":
                 self.error(knode, "E004", f"YAML merge keys ('<<'){_in(where)} are not supported; write the keys out")
@@ -143,8 +152,9 @@ class Reader:
                 self.error(knode, "E004", f"expected a plain key{_in(where)}, but got {node_kind(knode)}")
                 continue
             key = knode.value
-            if key in entries:  # duplicate: already an E002 from yamlnodes; keep the first
+            if key in seen:  # duplicate: already an E002 from yamlnodes; keep the first
                 continue
+            seen.add(key)
             if not extra and key not in known:
                 close = suggest(key, known)
                 hint = f"; did you mean '{close}'?" if close else (f"; expected one of: {', '.join(known)}" if known else "")
@@ -154,12 +164,14 @@ class Reader:
         for key in required:
             if key not in entries:
                 self.error(node, "E005", f"missing key '{key}'{_in(where)}")
+                self._missing.add(_join(where, key))
         return MappingView(node, where, entries)
 
     def sequence(self, node: Node | None, where: str, *, min_len: int | None = None,
                  max_len: int | None = None) -> list[Node] | None:
         if not isinstance(node, SequenceNode):
-            self.error(node, "E004", f"'{where}': expected a list, but got {node_kind(node)}")
+            if not self._reported_missing(node, where):
+                self.error(node, "E004", f"'{where}': expected a list, but got {node_kind(node)}")
             return None
         n = len(node.value)
         if (min_len is not None and n < min_len) or (max_len is not None and n > max_len):
@@ -173,7 +185,8 @@ class Reader:
     # -- scalars -----------------------------------------------------------------------------
     def _scalar(self, node: Node | None, where: str, expected: str):
         if not isinstance(node, ScalarNode):
-            self.error(node, "E004", f"'{where}': expected {expected}, but got {node_kind(node)}")
+            if not self._reported_missing(node, where):
+                self.error(node, "E004", f"'{where}': expected {expected}, but got {node_kind(node)}")
             return _MISSING
         try:
             return scalar_value(node)
