@@ -229,7 +229,7 @@ def test_reader_from_path(tmp_path):
     assert r.file == str(p) and r.read_params(r.root, RobotParams, "robot").v_max == 0.2
 
 
-# -- one diagnostic per problem -------------------------------
+# -- one diagnostic per problem, values echoed at a readable length -------------------------------
 def test_a_repeated_unknown_key_is_reported_once():
     # 'a' twice: E002 at the second, E003 once (at the first); a second E003 said nothing new
     r = reader("a: 1\na: 2\n")
@@ -262,3 +262,20 @@ def test_a_world_without_start_has_a_single_diagnostic():
     d = only(e.value)
     assert (d.code, d.line, d.column) == ("E005", 1, 1) and "'start'" in d.message
 
+
+def test_a_whole_document_scalar_is_echoed_shortened(tmp_path):
+    from difnav_cli.config.lint import lint_file
+
+    p = tmp_path / "scalar.yaml"
+    p.write_text("a:[[[" + "x" * 10_000 + "\n")
+    (d,) = [d for d in lint_file(p) if d.code == "E004"]
+    assert "'document': expected a mapping, but got the string 'a:[[[xxx" in d.message
+    assert d.message.endswith("...'") and len(d.message) < 500
+
+
+def test_long_values_are_shortened_in_every_echo():
+    r = reader("mode: " + "c" * 5000 + "\nv: " + "y" * 5000 + "\n")
+    r.string(r.mapping(r.root, "", optional=("mode", "v")).get("mode"), "mode", choices=("a", "b"))
+    r.number(r.root.value[1][1], "v")
+    assert len(r.diagnostics) == 2
+    assert all(len(d.message) < 500 for d in r.diagnostics), [len(d.message) for d in r.diagnostics]

@@ -49,7 +49,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from difnav_cli.config.diagnostics import ConfigError, Diagnostic
 from difnav_cli.config.fields import check_value
-from difnav_cli.config.yamlnodes import YamlDocument, load_yaml, node_kind, node_position, scalar_value
+from difnav_cli.config.yamlnodes import YamlDocument, load_yaml, node_kind, node_position, scalar_value, shorten
 from difnav_cli.registry import Registry, suggest
 
 _TAG = "tag:yaml.org,2002:"
@@ -158,7 +158,7 @@ class Reader:
             if not extra and key not in known:
                 close = suggest(key, known)
                 hint = f"; did you mean '{close}'?" if close else (f"; expected one of: {', '.join(known)}" if known else "")
-                self.error(knode, "E003", f"unknown key '{key}'{_in(where)}{hint}")
+                self.error(knode, "E003", f"unknown key '{shorten(key)}'{_in(where)}{hint}")
                 continue
             entries[key] = (knode, vnode)
         for key in required:
@@ -204,7 +204,7 @@ class Reader:
         if choices is not None and value not in choices:
             close = suggest(value, list(choices))
             hint = f"; did you mean '{close}'?" if close else ""
-            self.error(node, "E006", f"'{where}': expected one of {', '.join(choices)}, but got '{value}'{hint}")
+            self.error(node, "E006", f"'{where}': expected one of {', '.join(choices)}, but got '{shorten(value)}'{hint}")
             return None
         return value
 
@@ -245,7 +245,7 @@ class Reader:
             return None
         value = float(value)
         if math.isnan(value) or (math.isinf(value) and not allow_inf):
-            self.error(node, "E006", f"'{where}': expected a finite number, but got {node.value}")
+            self.error(node, "E006", f"'{where}': expected a finite number, but got {shorten(node.value)}")
             return None
         if math.isinf(value):  # bounds are for finite values; an open shoulder is checked by its owner
             return value
@@ -270,7 +270,7 @@ class Reader:
             known = sorted(registry.names())
             close = suggest(value, known)
             hint = f"; did you mean '{close}'?" if close else ""
-            self.error(node, "E007", f"'{where}': unknown {registry.kind} '{value}'; known: "
+            self.error(node, "E007", f"'{where}': unknown {registry.kind} '{shorten(value)}'; known: "
                                      f"{', '.join(known) or '(none)'}{hint}")
             return None
         return value

@@ -27,6 +27,7 @@ from yaml.nodes import Node
 from difnav_cli.config import lint
 from difnav_cli.config.diagnostics import ConfigError
 from difnav_cli.config.reader import MappingView, Reader, child
+from difnav_cli.config.yamlnodes import shorten
 from difnav_cli.fuzzy.engine import CONJUNCTIONS
 from difnav_cli.fuzzy.membership import SHAPES
 from difnav_cli.fuzzy.spec import FuzzyInput, FuzzySet, FuzzySpec, RuleTable
@@ -283,7 +284,7 @@ def _input_ref(r: Reader, node: Node, where: str, inputs: dict[str, FuzzyInput])
     if value is None:
         return None
     if value not in inputs:
-        r.error(node, "E105", f"'{where}': '{value}' is not a declared input; inputs: {', '.join(INPUTS)}")
+        r.error(node, "E105", f"'{where}': '{shorten(value)}' is not a declared input; inputs: {', '.join(INPUTS)}")
         return None
     return inputs[value]
 
@@ -340,7 +341,7 @@ def _read_cell(r: Reader, node: Node, where: str, outputs: list[str], singletons
     parts = [p.strip() for p in text.split(CELL_SEPARATOR)]
     if len(parts) != len(outputs) or any(not p for p in parts):
         r.error(node, "E106", f"'{where}': expected {len(outputs)} consequent{'s' if len(outputs) > 1 else ''} "
-                              f"({CELL_SEPARATOR.join(outputs)}), but got '{text}'")
+                              f"({CELL_SEPARATOR.join(outputs)}), but got '{shorten(text)}'")
         return None
     bad = [p for p in parts if p not in singletons]
     if bad:

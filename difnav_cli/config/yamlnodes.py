@@ -25,6 +25,8 @@ API
     (``.inf`` -> ``math.inf``, ``true`` -> True, ``~`` -> None, ...). Raises ``ValueError`` for an
     unknown tag (``!foo``, ``!!python/object``): nothing is ever constructed from tags.
 ``node_kind(node) -> str``: 'a mapping', 'a sequence', 'a string', 'a number', ... for messages.
+``shorten(text, limit=MAX_ECHO) -> str``: ``text`` cut to ``limit`` characters ("..." included), for
+    echoing a file's value in a diagnostic.
 
 Why a pure-Python loader: limits on depth and alias expansion must be checked while composing (the
 C loader's composer cannot be hooked), and a rule base is a few kilobytes, so speed does not matter.
@@ -49,6 +51,9 @@ MAX_BYTES = 1 << 20
 MAX_DEPTH = 64
 #: Most nodes a document may expand to once aliases are followed (defeats "billion laughs").
 MAX_NODES = 100_000
+#: Longest value echoed in a diagnostic (characters): a whole document that parses as one scalar
+#: (a missing space after a colon) would otherwise become a line of up to MAX_BYTES.
+MAX_ECHO = 350
 
 _TAG = "tag:yaml.org,2002:"
 
@@ -245,6 +250,11 @@ def scalar_value(node: ScalarNode):
     return make(node)
 
 
+def shorten(text: str, limit: int = MAX_ECHO) -> str:
+    """``text`` if at most ``limit`` characters, else its first ``limit - 3`` and "..."."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def node_kind(node: Node | None) -> str:
     """A short description of what a node holds, for 'expected X, but got Y' messages."""
     if node is None:
@@ -255,15 +265,15 @@ def node_kind(node: Node | None) -> str:
         return "a list"
     tag = node.tag
     if tag == _TAG + "str":
-        return f"the string '{node.value}'"
+        return f"the string '{shorten(node.value)}'"
     if tag in (_TAG + "int", _TAG + "float"):
-        return f"the number {node.value}"
+        return f"the number {shorten(node.value)}"
     if tag == _TAG + "bool":
         return f"the boolean {node.value}"
     if tag == _TAG + "null":
         return "an empty value"
-    return f"a value tagged '{tag}'"
+    return f"a value tagged '{shorten(tag)}'"
 
 
-__all__ = ["YamlDocument", "load_yaml", "load_yaml_text", "node_position", "scalar_value", "node_kind",
-           "MAX_BYTES", "MAX_DEPTH", "MAX_NODES"]
+__all__ = ["YamlDocument", "load_yaml", "load_yaml_text", "node_position", "scalar_value", "node_kind", "shorten",
+           "MAX_BYTES", "MAX_ECHO", "MAX_DEPTH", "MAX_NODES"]
