@@ -59,7 +59,7 @@ def test_pose_and_goal_drive_the_controllers():
     # Open space (everything at 3 m): point-to-point is trusted (R2 = TS), and with the goal straight
     # ahead it proposes w = 0, so the fused turn rate is ~0 and v is positive.
     res = runner.invoke(app, ["rules", "eval", "rules/paper.yaml", "--d-min", "3", "--d-l", "3", "--d-r", "3",
-                              "--pose", "0,0,0", "--goal", "5,0", "--json"])
+                              "--fuse", "--pose", "0,0,0", "--goal", "5,0", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["R"]["point_to_point"] == pytest.approx(0.01)

@@ -90,6 +90,31 @@ def _parse_pair(text: str, what: str, n: int = 2) -> tuple[float, ...]:
     return vals
 
 
+def check_fusion_options(do_fuse: bool, proposals: list[str] | None, pose: str | None, goal: str | None,
+                         steps: int | None) -> None:
+    """A usage error (exit 2) for fusion options that ``rules eval`` would ignore or cannot use: any of
+    --propose, --pose, --goal, --steps without --fuse; with --fuse, a pose without a goal (or the
+    reverse), proposals together with a pose or goal, or none of them."""
+    given = [name for name, value in (("--propose", proposals), ("--pose", pose), ("--goal", goal),
+                                      ("--steps", steps)) if value]
+    if not do_fuse:
+        if given:
+            raise DifnavError(f"{', '.join(given)}: only used with --fuse (add --fuse, or leave "
+                              f"{'it' if len(given) == 1 else 'them'} out)", exit_code=2)
+        return
+    if proposals and (pose or goal):
+        raise DifnavError("--fuse: give either --propose NAME=V,W for every controller, or --pose and --goal, "
+                          "not both", exit_code=2)
+    if pose and not goal:
+        raise DifnavError("--pose needs --goal X,Y too (the controllers propose toward the goal)", exit_code=2)
+    if goal and not pose:
+        raise DifnavError("--goal needs --pose X,Y,THETA_DEG too (the controllers propose from the pose)",
+                          exit_code=2)
+    if not (proposals or pose):
+        raise DifnavError("--fuse needs either --propose NAME=V,W for every controller, or --pose and --goal",
+                          exit_code=2)
+
+
 def fuse(path: Path, d_min: float, d_l: float, d_r: float, *, proposals: list[str] | None = None,
          pose: str | None = None, goal: str | None = None, steps: int = 1) -> dict:
     """Fuse one situation by hand: the supervisor's R, each controller's proposal (given as
@@ -289,18 +314,21 @@ def register(app: typer.Typer) -> None:
         d_r: float = typer.Option(..., "--d-r", help="Right side distance (m).", show_default=False),
         as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
         do_fuse: bool = typer.Option(False, "--fuse", help="Also fuse: needs --propose for every controller, or --pose and --goal."),
-        propose: Optional[List[str]] = typer.Option(None, "--propose", help="NAME=V,W: a controller's proposal (m/s, rad/s); repeat per controller."),
-        pose: Optional[str] = typer.Option(None, "--pose", help="X,Y,THETA_DEG: robot pose (m, m, deg) for the controllers to propose from."),
-        goal: Optional[str] = typer.Option(None, "--goal", help="X,Y: goal (m) for the controllers."),
-        steps: int = typer.Option(1, "--steps", min=1, help="Fusion steps on the same inputs (shows the DIF's memory)."),
+        propose: Optional[List[str]] = typer.Option(None, "--propose", help="With --fuse: NAME=V,W, a controller's proposal (m/s, rad/s); repeat per controller.", show_default=False),
+        pose: Optional[str] = typer.Option(None, "--pose", help="With --fuse: X,Y,THETA_DEG, robot pose (m, m, deg) for the controllers to propose from; needs --goal.", show_default=False),
+        goal: Optional[str] = typer.Option(None, "--goal", help="With --fuse: X,Y, goal (m) for the controllers; needs --pose.", show_default=False),
+        # None, not 1: an explicit --steps without --fuse must be told apart to be refused
+        steps: Optional[int] = typer.Option(None, "--steps", min=1, help="With --fuse: fusion steps on the same inputs, default 1 (shows the DIF's memory).", show_default=False),
     ) -> None:
         """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules.
 
-        With --fuse, also fuse the controllers' proposals and show each one's share of v and w.
+        With --fuse, also fuse the controllers' proposals (given by --propose, or computed from --pose
+        and --goal) and show each one's share of v and w. The fusion options need --fuse.
         """
         with cli_errors():
-            if do_fuse or propose or pose or goal:
-                result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps)
+            check_fusion_options(do_fuse, propose, pose, goal, steps)
+            if do_fuse:
+                result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps or 1)
             else:
                 result = evaluate(file, d_min, d_l, d_r)
             if as_json:
