@@ -116,3 +116,40 @@ def test_a_plot_without_extension_is_reported_under_its_real_name(tmp_path):
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--plot", str(tmp_path / "noext")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "noext.png").is_file() and f"plot: {tmp_path / 'noext.png'}" in res.output.replace("\n", "")
+
+
+def test_a_second_ctrl_c_while_sim_finishes_keeps_exit_130(tmp_path):
+    # The second of two quick Ctrl-Cs used to land in interpreter shutdown and kill the process by
+    # SIGINT (status -2) instead of 130. Sent here right after the summary and log line are printed.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    log = tmp_path / "run.jsonl"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-c", "from difnav_cli.cli.app import main; main()", "sim",
+                             "--world", TINY, "--no-live", "--log", str(log)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while not log.exists() or log.stat().st_size == 0:  # running: header and first steps written
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        for line in proc.stdout:
+            if line.startswith("run log:"):
+                break
+        # then keep pressing, every 5 ms until it is gone: some press lands in the interpreter's shutdown
+        while proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.005)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, (proc.returncode, err)
+    from difnav_cli.runlog import read_log
+
+    assert read_log(log).summary["outcome"] == "interrupted"  # the log is whole, summary included

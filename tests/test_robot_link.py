@@ -354,3 +354,39 @@ def test_fault_drop_after_breaks_the_link_cleanly(server):
             for _ in range(30):
                 if link.read_state(0.1) is not None:
                     link.send_velocity(0.1, 0.0)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_the_stop_sequence_waits_for_its_end(server, sig):
+    # A second Ctrl-C (or a SIGTERM) pressed while close() writes STOP .. CLOSE used to raise between
+    # two packets and leave the robot driving. The real port's write is wrapped only to send the
+    # signal at the worst moment, right after the first packet of the sequence.
+    def terminated(signum, frame):
+        raise KeyboardInterrupt("terminated")
+
+    old_term = signal.signal(signal.SIGTERM, terminated)  # what `difnav run` installs for SIGTERM
+    try:
+        link = link_to(server)
+        link.open()
+        drive(link, 0.2, 0.3, 0.3)
+        ser = link._ser
+        real_write = ser.write
+        sent = []
+
+        def write_then_signal(data):
+            n = real_write(data)
+            sent.append(bytes(data))
+            if len(sent) == 1:
+                os.kill(os.getpid(), sig)
+                time.sleep(0.01)  # the handler would run here, mid-sequence, without the deferral
+            return n
+
+        ser.write = write_then_signal
+        with pytest.raises(KeyboardInterrupt):
+            link.close()  # the whole sequence first, then the signal, as an exception
+        assert sent == [p2os.stop(), p2os.vel(0), p2os.rvel(0), p2os.enable(False), p2os.close()]
+        assert_clean_shutdown(server.core)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers put back
+        assert signal.getsignal(signal.SIGTERM) is terminated
+    finally:
+        signal.signal(signal.SIGTERM, old_term)

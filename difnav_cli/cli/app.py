@@ -6,6 +6,7 @@ printed messages and exit codes.
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import typer
@@ -52,3 +53,8 @@ def main() -> None:
     except KeyboardInterrupt:  # a last resort: commands handle Ctrl-C themselves and keep their logs
         typer.echo("interrupted", err=True)
         sys.exit(130)
+    finally:
+        # The command has finished (its logs closed, the robot stopped): a Ctrl-C now, typically the
+        # second of an impatient pair, would land in interpreter shutdown and kill the process by
+        # SIGINT, replacing the command's exit status (130, 0, ...). Ignore it for the last milliseconds.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)

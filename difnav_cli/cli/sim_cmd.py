@@ -13,6 +13,7 @@ from rich.console import Console
 from difnav_cli import __version__
 from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path, finite, refuse_to_overwrite
 from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.signals import deferred_interrupts
 
 
 def register(app: typer.Typer) -> None:
@@ -83,10 +84,11 @@ def sim(
             except KeyboardInterrupt:
                 simulation.interrupt()
         result = simulation.result()
-        console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
-        if writer:
-            writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
-            console.print(f"run log: {log} ({writer.lines} lines)")
+        with deferred_interrupts():  # a second Ctrl-C waits until the summary and the log's last line are out
+            console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
+            if writer:
+                writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
+                console.print(f"run log: {log} ({writer.lines} lines)")
         if plot is not None:
             with cli_errors():
                 from difnav_cli.plot import plot_run

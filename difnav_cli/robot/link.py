@@ -35,6 +35,7 @@ from typing import Callable
 from difnav_cli.errors import DifnavError
 from difnav_cli.geometry import Pose
 from difnav_cli.robot import p2os
+from difnav_cli.signals import deferred_interrupts
 
 N_SONARS = 16
 #: Exit code for a lost or unresponsive robot link (see errors.DifnavError).
@@ -244,32 +245,36 @@ class RobotLink:
         return self.robot_id
 
     def close(self) -> bool:
-        """Shut down: STOP, VEL 0, RVEL 0, ENABLE 0, CLOSE, then close the port. Idempotent, never raises.
+        """Shut down: STOP, VEL 0, RVEL 0, ENABLE 0, CLOSE, then close the port. Idempotent; raises only a
+        Ctrl-C or SIGTERM that arrived while it ran, and only once the sequence is out.
 
         Returns True if the whole sequence was written (False if the link was already broken).
         """
         if self._ser is None:
             return self._shutdown_done
-        ok = True
-        for pkt in (p2os.stop(), p2os.vel(0), p2os.rvel(0), p2os.enable(False), p2os.close()):
+        # A Ctrl-C or SIGTERM arriving now (a second press, typically) is held until the sequence is out:
+        # raised between two packets it would leave the robot driving until its watchdog trips.
+        with deferred_interrupts():
+            ok = True
+            for pkt in (p2os.stop(), p2os.vel(0), p2os.rvel(0), p2os.enable(False), p2os.close()):
+                try:
+                    self._ser.write(pkt)
+                    self._n["bytes_out"] += len(pkt)
+                    self._n["commands_sent"] += 1
+                except Exception:
+                    ok = False
+                    break
             try:
-                self._ser.write(pkt)
-                self._n["bytes_out"] += len(pkt)
-                self._n["commands_sent"] += 1
+                if ok:
+                    self._ser.flush()
             except Exception:
                 ok = False
-                break
-        try:
-            if ok:
-                self._ser.flush()
-        except Exception:
-            ok = False
-        try:
-            self._ser.close()
-        except Exception:
-            pass
-        self._ser = None
-        self._shutdown_done = ok
+            try:
+                self._ser.close()
+            except Exception:
+                pass
+            self._ser = None
+            self._shutdown_done = ok
         return ok
 
     # -- I/O --------------------------------------------------------------------------------------
