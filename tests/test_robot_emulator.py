@@ -234,14 +234,19 @@ def test_parse_listen():
             parse_listen(bad)
 
 
-WALL_WORLD = """
-name: wall
-start: {x: 0.0, y: 0.0, heading_deg: 0.0}
-goal: {x: 3.0, y: 0.0}
+def one_wall_world(name: str, rect: str) -> str:
+    """A world with one obstacle ``rect`` ([x0, y0, x1, y1], m), start at the origin heading +x, exact sonar."""
+    return f"""
+name: {name}
+start: {{x: 0.0, y: 0.0, heading_deg: 0.0}}
+goal: {{x: 3.0, y: 0.0}}
 obstacles:
-  - rect: [1.0, -1.0, 1.1, 1.0]
-sonar: {range_sigma: 0.0, dropout: 0.0}
+  - rect: {rect}
+sonar: {{range_sigma: 0.0, dropout: 0.0}}
 """
+
+
+WALL_WORLD = one_wall_world("wall", "[1.0, -1.0, 1.1, 1.0]")
 
 
 def test_sim_body_sonar_sees_the_wall_and_stalls_against_it():
@@ -293,14 +298,7 @@ def test_scripted_faults():
     assert core.drop_requested
 
 
-OPEN_WORLD = """
-name: open
-start: {x: 0.0, y: 0.0, heading_deg: 0.0}
-goal: {x: 3.0, y: 0.0}
-obstacles:
-  - rect: [6.0, -6.0, 6.1, 6.0]
-sonar: {range_sigma: 0.0, dropout: 0.0}
-"""
+OPEN_WORLD = one_wall_world("open", "[6.0, -6.0, 6.1, 6.0]")  # the wall far out of the robot's way
 
 
 @pytest.mark.parametrize("end", ["close", "disconnect"])
