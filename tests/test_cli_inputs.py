@@ -153,3 +153,37 @@ def test_a_second_ctrl_c_while_sim_finishes_keeps_exit_130(tmp_path):
     from difnav_cli.runlog import read_log
 
     assert read_log(log).summary["outcome"] == "interrupted"  # the log is whole, summary included
+
+
+def test_a_burst_of_ctrl_c_still_ends_sim_with_its_summary(tmp_path):
+    # SIGINTs 0.1 ms apart: the second used to raise while the first was being handled and
+    # the command died with neither a summary printed nor the log's summary line.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from difnav_cli.runlog import read_log
+
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen([sys.executable, "-c", "from difnav_cli.cli.app import main; main()", "sim",
+                             "--world", TINY, "--no-live", "--log", str(log)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not log.exists() or log.read_text().count("\n") < 5:
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.05)
+        # a burst of presses 0.1 ms apart (a pending pair would merge into one): some land while the
+        # first is being handled
+        for _ in range(10):  # over in ~1 ms: long before the summary is out (rich takes several ms)
+            os.kill(proc.pid, signal.SIGINT)
+            time.sleep(0.0001)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "outcome: interrupted" in out and "run log:" in out
+    assert read_log(log).summary["outcome"] == "interrupted"

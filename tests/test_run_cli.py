@@ -165,8 +165,14 @@ def test_wheel_stall_stops_and_exits_3(tmp_path):
 
 # -- signals ----------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("sig,transport", [(signal.SIGINT, "pty"), (signal.SIGTERM, "tcp")], ids=["SIGINT", "SIGTERM"])
-def test_signal_stops_the_robot_and_closes(sig, transport, tmp_path):
+@pytest.mark.parametrize("sig,transport,again", [(signal.SIGINT, "pty", None), (signal.SIGTERM, "tcp", None),
+                                                  (signal.SIGINT, "tcp", signal.SIGINT),
+                                                  (signal.SIGTERM, "pty", signal.SIGINT)],
+                         ids=["SIGINT", "SIGTERM", "SIGINT-twice", "SIGTERM-then-SIGINT"])
+def test_signal_stops_the_robot_and_closes(sig, transport, again, tmp_path):
+    # `again`: a second signal right behind the first (microseconds apart: two presses, or a wrapper
+    # forwarding one while the terminal sends it too). It used to raise while the first was handled
+    # and skip the stop sequence entirely; now the first decides the exit and the rest are ignored.
     log = tmp_path / "run.jsonl"
     srv = serve(transport)
     core = srv.core
@@ -177,8 +183,12 @@ def test_signal_stops_the_robot_and_closes(sig, transport, tmp_path):
         # Wait until it drives at speed, so the stop on the signal is a real change of command.
         assert wait_for(lambda: any(c.name == "VEL" and c.arg >= 100 for c in core.commands), timeout=15)
         proc.send_signal(sig)
+        if again is not None:
+            proc.send_signal(again)
         out, err = proc.communicate(timeout=10)
-        assert proc.returncode == (130 if sig == signal.SIGINT else 143), err
+        # Signals pending together are handled in signal-number order (SIGINT first): either may decide
+        codes = {130 if s == signal.SIGINT else 143 for s in (sig, again) if s is not None}
+        assert proc.returncode in codes, err
         assert "Traceback" not in err and "outcome: interrupted" in out
         assert_stopped_and_closed(core, session_zeroed=False)
         rl = read_log(log)

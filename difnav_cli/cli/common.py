@@ -43,23 +43,43 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
 
 
-class SigtermAsInterrupt:
-    """Within the block SIGTERM raises ``Terminated``; ``exit_code(default)`` is then 143 (128 + 15)."""
+class StopSignals:
+    """Within the block the first SIGINT raises KeyboardInterrupt and the first SIGTERM ``Terminated``;
+    every later one is ignored, so the shutdown they started (the robot's stop sequence, the summary,
+    the log's last line) runs to its end. A second Ctrl-C a fraction of a millisecond after the first
+    used to raise again while the first was being handled, skipping all of that.
+
+    ``exit_code(default)`` is 143 (128 + 15) after a SIGTERM, else ``default``. Wrap the whole command,
+    summary and log included.
+    """
 
     def __init__(self) -> None:
         self.terminated = False
-        self._old = None
+        self.stopping = False
+        self._old: dict = {}
 
     def _handler(self, signum, frame):  # noqa: ARG002
-        self.terminated = True
-        raise Terminated()
+        if self.stopping:
+            return  # already stopping: the shutdown in progress must not be cut short
+        self.stopping = True
+        if signum == signal.SIGTERM:
+            self.terminated = True
+            raise Terminated()
+        raise KeyboardInterrupt()
 
-    def __enter__(self) -> "SigtermAsInterrupt":
-        self._old = signal.signal(signal.SIGTERM, self._handler)
+    def __enter__(self) -> "StopSignals":
+        for s in (signal.SIGINT, signal.SIGTERM):
+            self._old[s] = signal.signal(s, self._handler)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        signal.signal(signal.SIGTERM, self._old)
+        for s, handler in self._old.items():
+            signal.signal(s, handler)
+        self._old = {}
+
+    def finishing(self) -> None:
+        """From now on ignore both signals: the command is only writing out what it has."""
+        self.stopping = True
 
     def exit_code(self, code: int) -> int:
         return 143 if self.terminated else code

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import (SigtermAsInterrupt, cli_errors, default_rules_path, err_console, finite,
+from difnav_cli.cli.common import (StopSignals, cli_errors, default_rules_path, err_console, finite,
                                    refuse_to_overwrite)
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
@@ -95,7 +95,7 @@ def run(
         link = RobotLink(robot, baud, max_range=rb.sonar.max_range, host_baud=host_baud,
                          factors=_parse_factors(factors) if factors else None)
         writer = RunLogWriter(log) if log else None
-    sigterm = SigtermAsInterrupt().__enter__()
+    sigterm = StopSignals().__enter__()  # the first signal stops the robot; later ones cannot cut that short
     steps = []
     try:
         if writer:
@@ -114,6 +114,7 @@ def run(
             with cli_errors():
                 result = run_session(link=link, cycle=cycle, goal=g, max_time=max_time, log=writer,
                                      on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
+        sigterm.finishing()  # the robot is stopped and closed: now the summary and the log's end, uncut
         console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}"))
         st = result.stats
         med, p99 = result.latency_summary()

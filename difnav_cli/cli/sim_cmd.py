@@ -11,9 +11,8 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import SigtermAsInterrupt, cli_errors, default_rules_path, finite, refuse_to_overwrite
+from difnav_cli.cli.common import StopSignals, cli_errors, default_rules_path, finite, refuse_to_overwrite
 from difnav_cli.cli.live import LiveView, summary_table
-from difnav_cli.signals import deferred_interrupts
 
 
 def register(app: typer.Typer) -> None:
@@ -63,6 +62,7 @@ def sim(
         simulation = Simulation.create(w, rb, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
                                        fusion=fusion, keep_samples=plot is not None)
         writer = RunLogWriter(log) if log else None
+    stop = StopSignals().__enter__()  # first Ctrl-C / SIGTERM ends the run; later ones cannot cut the ending
     try:
         if writer:
             writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
@@ -70,7 +70,7 @@ def sim(
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
                           max_time=simulation.max_time, controllers=list(simulation.cycle.names))
         wall0 = time.monotonic()
-        with SigtermAsInterrupt() as sigterm, LiveView(console, enabled=not no_live) as view:
+        with LiveView(console, enabled=not no_live) as view:
             try:
                 while not simulation.done:
                     s = simulation.step()
@@ -83,12 +83,12 @@ def sim(
                             time.sleep(lag)
             except KeyboardInterrupt:
                 simulation.interrupt()
+            stop.finishing()  # the summary, the log's last line and the plot are written whatever is pressed now
         result = simulation.result()
-        with deferred_interrupts():  # a second Ctrl-C waits until the summary and the log's last line are out
-            console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
-            if writer:
-                writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
-                console.print(f"run log: {log} ({writer.lines} lines)")
+        console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
+        if writer:
+            writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
+            console.print(f"run log: {log} ({writer.lines} lines)")
         if plot is not None:
             with cli_errors():
                 from difnav_cli.plot import plot_run
@@ -96,6 +96,7 @@ def sim(
                 plot_run(plot, w, [(s.t, s.pose, s.record) for s in result.samples], title=f"{w.name}, seed {seed}: {result.outcome}")
                 console.print(f"plot: {plot}")
     finally:
+        stop.__exit__()
         if writer:
             writer.close()
-    raise typer.Exit(sigterm.exit_code(EXIT_CODES[result.outcome]))
+    raise typer.Exit(stop.exit_code(EXIT_CODES[result.outcome]))
