@@ -176,3 +176,23 @@ def test_time_limit_is_an_outcome_and_stops_the_robot(rulebase):
         assert_stopped_and_closed(srv.core, session_zeroed=False)
     finally:
         srv.stop()
+
+
+def test_a_robot_that_sends_no_sonar_is_never_driven_blind(rulebase):
+    # With no sonar reading the ranges are 5 m placeholders: the controllers saw free space and drove
+    # at speed, and the safety index read 5000 mm. Now the robot is held still and the session ends.
+    srv = serve("tcp", sonar_per_sip=0)
+    try:
+        t0 = time.monotonic()
+        res = session(srv, rulebase, (3.0, 0.0), max_time=10.0)
+        took = time.monotonic() - t0
+        assert res.outcome == "no_sonar" and EXIT_CODES["no_sonar"] == 5
+        assert "no sonar reading from the robot in 2.0 s" in res.message
+        assert 2.0 <= took < 4.0  # ended at the 2 s limit, not at max_time
+        own = motions(srv.core, before=len(srv.core.commands) - 5)
+        assert own and all(c.arg == 0 for c in own)  # nothing but zero was ever commanded
+        assert_stopped_and_closed(srv.core)
+        assert res.indexes.samples == 0 and res.indexes.safety_mm != res.indexes.safety_mm  # NaN: no reading
+    finally:
+        srv.stop()
+

@@ -64,7 +64,8 @@ def run(
     """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
 
     Every exit path (goal, Ctrl-C, SIGTERM, link loss, error) commands zero velocity and closes the robot.
-    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/port errors.
+    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost or no sonar reading, 130 Ctrl-C, 143 SIGTERM,
+    1 invalid files, 2 usage/port errors.
     """
     from dataclasses import replace
 
@@ -125,7 +126,8 @@ def run(
                            str(st.bad_sips), f"{med:.2f} ms", f"{p99:.2f} ms")
         console.print(link_table)
         if result.message:
-            err_console.print(f"difnav: {'error' if result.outcome == 'link_lost' else 'note'}: {result.message}")
+            err_console.print(f"difnav: {'error' if result.outcome in ('link_lost', 'no_sonar') else 'note'}: "
+                              f"{result.message}")
         if writer:
             writer.summary(outcome=result.outcome, message=result.message, indexes=result.indexes.as_dict(),
                            link=st.__dict__, latency_ms={"median": med, "p99": p99})

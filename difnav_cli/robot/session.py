@@ -8,6 +8,7 @@ CLOSE) runs on every path out of the ``with`` block, Ctrl-C and SIGTERM included
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -18,7 +19,7 @@ from difnav_cli.runlog import RunLogWriter, record_to_log
 from difnav_cli.sim.indexes import IndexAccumulator, Indexes
 
 #: Outcomes of a live session and the CLI exit code of each.
-EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "interrupted": 130}
+EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "no_sonar": 5, "interrupted": 130}
 
 
 @dataclass
@@ -47,10 +48,17 @@ def run_session(
     log: RunLogWriter | None = None,
     stale_after: float = 0.5,
     lost_after: float = 2.0,
+    no_sonar_after: float = 2.0,
     on_cycle: Callable[[object, float, RobotState], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
 ) -> SessionResult:
-    """Drive the robot behind ``link`` (not yet opened) to ``goal`` (m, odometry frame)."""
+    """Drive the robot behind ``link`` (not yet opened) to ``goal`` (m, odometry frame).
+
+    The robot is held still until its first sonar reading arrives (the controllers would take the
+    placeholder 5 m ranges for free space and drive blind); none within ``no_sonar_after`` s of the
+    first SIP ends the session as ``no_sonar``. A sonar never read counts as no reading in the safety
+    index, not as 5 m.
+    """
     acc = IndexAccumulator()
     latencies: list[float] = []
     outcome, message = "interrupted", ""
@@ -80,6 +88,15 @@ def run_session(
                         t0 = state.t
                     t = state.t - t0
                     rec = cycle.step(state.ranges, state.pose, goal)
+                    heard = [math.isfinite(a) for a in state.ages]
+                    if not any(heard):
+                        link.send_velocity(0.0, 0.0)
+                        if t >= no_sonar_after:
+                            outcome = "no_sonar"
+                            message = (f"no sonar reading from the robot in {no_sonar_after:.1f} s (sonar off, or "
+                                       f"none fitted): not driving blind")
+                            break
+                        continue
                     if state.stalled:
                         link.send_velocity(0.0, 0.0)
                         outcome = "stall"
@@ -92,7 +109,8 @@ def run_session(
                     else:
                         link.send_velocity(rec.command[0], rec.command[1])
                     latencies.append((link.clock() - state.t) * 1000.0)
-                    acc.add(t, state.pose.x, state.pose.y, state.pose.theta, state.ranges)
+                    acc.add(t, state.pose.x, state.pose.y, state.pose.theta,
+                            [r if h else math.inf for r, h in zip(state.ranges, heard)])
                     if log is not None:
                         log.step({"t": round(t, 4), "pose": [state.pose.x, state.pose.y, state.pose.theta],
                                   "sonar": list(state.ranges), "sonar_age": list(state.ages), "seq": state.seq,
