@@ -133,6 +133,20 @@ def aggregate(results: Iterable[RunResult]) -> list[dict]:
     return rows
 
 
+def check_results_path(path: Path) -> Path:
+    """``path`` if ``write_results`` can write there: FILE.csv or FILE.json in an existing folder;
+    DifnavError (exit 2) otherwise. Called before the runs, so none is lost to a bad name."""
+    from difnav_cli.errors import DifnavError
+
+    if path.is_dir():
+        raise DifnavError(f"{path}: cannot write results: is a directory", exit_code=2)
+    if path.suffix.lower() not in (".csv", ".json"):
+        raise DifnavError(f"--out expects FILE.csv or FILE.json, but got '{path}'", exit_code=2)
+    if not path.parent.is_dir():
+        raise DifnavError(f"{path}: cannot write results: no such folder {path.parent}", exit_code=2)
+    return path
+
+
 def write_results(path: Path, results: list[RunResult], rows: list[dict]) -> None:
     """CSV (one row per run) or JSON (runs and the aggregate), by the file's suffix."""
     from difnav_cli.errors import DifnavError

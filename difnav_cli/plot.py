@@ -43,6 +43,8 @@ def check_plot_path(path: str | os.PathLike) -> Path:
     a parent folder that does not exist. Meant to be called before any work, so a run is not lost to a
     bad plot name.
     """
+    if not str(path).strip() or Path(path) == Path("."):  # --plot "" arrives as Path(".")
+        raise DifnavError("--plot needs a file name, e.g. run.png", exit_code=2)
     p = Path(path)
     if p.is_dir():
         raise DifnavError(f"{p}: cannot write the plot: is a directory", exit_code=2)

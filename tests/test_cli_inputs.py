@@ -187,3 +187,22 @@ def test_a_burst_of_ctrl_c_still_ends_sim_with_its_summary(tmp_path):
     assert proc.returncode == 130, (proc.returncode, err)
     assert "outcome: interrupted" in out and "run log:" in out
     assert read_log(log).summary["outcome"] == "interrupted"
+
+
+def test_log_and_plot_naming_one_file_is_refused(tmp_path):
+    same = tmp_path / "x.png"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--log", str(same), "--plot", str(same)])
+    assert res.exit_code == 2 and "--log and --plot both name" in res.output and not same.exists()
+
+
+def test_an_empty_plot_name_says_so():
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--plot", ""])
+    assert res.exit_code == 2 and "--plot needs a file name" in res.output
+
+
+@pytest.mark.parametrize("name,message", [("missing/x.csv", "no such folder"), (".", "is a directory"),
+                                          ("x.txt", "expects FILE.csv or FILE.json")])
+def test_compare_checks_its_out_file_before_the_runs(tmp_path, name, message):
+    out = tmp_path / name if name != "." else tmp_path
+    res = runner.invoke(app, ["compare", TINY, "--fusion", "dif", "--seeds", "1", "--jobs", "1", "--out", str(out)])
+    assert res.exit_code == 2 and message in res.output and "runs" not in res.output, res.output

@@ -47,7 +47,7 @@ def compare(
     seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json (checked before the runs start)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Picture of the first world's seed-0 paths, one colour per strategy (the extension picks the format, none = PNG)."),
 ) -> None:
     """Run every world x strategy x seed and print success rates and the paper's indexes (mean ± std over successes)."""
@@ -78,6 +78,10 @@ def compare(
             if twice:
                 raise DifnavError(f"{what} given more than once: {', '.join(twice)}", exit_code=2)
         rules_path = rules or default_rules_path()
+        if out is not None:
+            from difnav_cli.compare import check_results_path
+
+            check_results_path(out)
         if plot is not None:  # before the run: an unwritable plot name must not cost a finished run
             from difnav_cli.plot import check_plot_path
 

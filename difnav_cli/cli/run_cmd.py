@@ -89,6 +89,8 @@ def run(
             from difnav_cli.plot import check_plot_path
 
             plot = check_plot_path(plot)
+            if log is not None and log.resolve() == plot.resolve():
+                raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=2)
         rb = load_rulebase(rules_path)
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))

@@ -13,6 +13,7 @@ from rich.console import Console
 from difnav_cli import __version__
 from difnav_cli.cli.common import StopSignals, cli_errors, default_rules_path, finite, refuse_to_overwrite
 from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.errors import DifnavError
 
 
 def register(app: typer.Typer) -> None:
@@ -53,6 +54,8 @@ def sim(
             from difnav_cli.plot import check_plot_path
 
             plot = check_plot_path(plot)
+            if log is not None and log.resolve() == plot.resolve():
+                raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=2)
         rb = load_rulebase(rules_path)
         w = load_runnable_world(world, rb.robot.radius)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
