@@ -74,3 +74,12 @@ def test_help_says_the_fusion_options_need_fuse():
     for option in ("--propose", "--pose", "--goal", "--steps"):
         assert f"{option} " in text
     assert text.count("With --fuse") >= 4, text
+
+
+def test_a_controller_proposed_twice_is_a_usage_error():
+    # the last value silently won (fused v 0.2141 became 0.1787 in the QA report)
+    res = runner.invoke(app, ["rules", "eval", "rules/paper.yaml", "--d-min", "0.8", "--d-l", "1.0", "--d-r", "1.2",
+                              "--fuse", "--propose", "corridor=0.3,0", "--propose", "point_to_point=0.3,0",
+                              "--propose", "obstacle_avoidance=0.1,0", "--propose", "wall_following=0.2,0",
+                              "--propose", "corridor=0.1,0"])
+    assert res.exit_code == 2 and "--propose: corridor given more than once" in res.output, res.output

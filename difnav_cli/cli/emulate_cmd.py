@@ -42,9 +42,7 @@ def emulate(
 ) -> None:
     """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
 
-    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM. Between
-    sessions the robot brakes to rest and stays where it stopped, as a real one does: restart the
-    emulator for a fresh start at the world's start pose.
+    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM. Between sessions the robot brakes to rest and stays where it stopped, as a real one does: restart the emulator for a fresh start at the world's start pose.
     Exit codes: 0 stopped, 1 invalid world, 2 usage or I/O error.
     """
     import threading

@@ -140,6 +140,8 @@ def fuse(path: Path, d_min: float, d_l: float, d_r: float, *, proposals: list[st
                 from difnav_cli.registry import UnknownName
 
                 raise DifnavError(f"--propose: {UnknownName('controller', name, names)}", exit_code=2)
+            if name in given:  # the last would silently win: a slip, not an intent
+                raise DifnavError(f"--propose: {name} given more than once", exit_code=2)
             given[name] = _parse_pair(vw, f"--propose {name}")
         missing = [n for n in names if n not in given]
         if missing:
@@ -322,8 +324,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules.
 
-        With --fuse, also fuse the controllers' proposals (given by --propose, or computed from --pose
-        and --goal) and show each one's share of v and w. The fusion options need --fuse.
+        With --fuse, also fuse the controllers' proposals (given by --propose, or computed from --pose and --goal) and show each one's share of v and w. The fusion options need --fuse.
         """
         with cli_errors():
             check_fusion_options(do_fuse, propose, pose, goal, steps)

@@ -64,8 +64,7 @@ def run(
     """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
 
     Every exit path (goal, Ctrl-C, SIGTERM, link loss, error) commands zero velocity and closes the robot.
-    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost or no sonar reading, 130 Ctrl-C, 143 SIGTERM,
-    1 invalid files, 2 usage/port errors.
+    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost or no sonar reading, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/port errors.
     """
     from dataclasses import replace
 
