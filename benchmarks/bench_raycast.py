@@ -72,7 +72,7 @@ def main() -> None:
     body_rate = len(cmds) / (time.perf_counter() - t0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     if cached is not None:
-        print(f"  ray table from disk    {opened * 1e3:8.1f} ms  (opened memory-mapped: pages are read as rays touch them)")
+        print(f"  ray table from disk    {opened * 1e3:8.1f} ms  (memory-mapped, CRC-32 of the contents checked)")
     else:
         print("  ray table from disk         -     (no disk cache: DIFNAV_CACHE_DIR is empty or not writable)")
     print(f"  ray table build        {build:8.2f} s   ({sm.table.nbytes / 1e6:.0f} MB, {sm.n_bins} angle bins, "

@@ -76,19 +76,29 @@ def test_the_key_follows_everything_the_table_depends_on():
     assert k not in others and len(others) == 4
 
 
+def _flip_one_byte(p):
+    data = bytearray(p.read_bytes())
+    data[len(data) // 2] ^= 0x01  # same size and header: only the contents' CRC can tell
+    p.write_bytes(bytes(data))
+
+
 def test_a_damaged_or_wrong_file_is_rebuilt(cache, monkeypatch):
     g = _grid()
     built = raycast.ray_table(g)
-    (path,) = cache.glob("*.npy")
+    key = table_cache.table_key(g, built.n_bins, built.max_range)
     for damage in (lambda p: p.write_bytes(p.read_bytes()[:1000]),  # truncated
                    lambda p: p.write_bytes(b"not a numpy file at all"),
                    lambda p: np.save(p, np.zeros(10, dtype=np.uint16)),  # wrong size
-                   lambda p: np.save(p, built.codes.astype(np.int32))):  # wrong type
+                   lambda p: np.save(p, built.codes.astype(np.int32)),  # wrong type
+                   _flip_one_byte,  # one bit of one range code
+                   lambda p: p.rename(p.with_name(f"{key}-nothex.npy"))):  # a name without a CRC
+        (path,) = cache.glob("*.npy")
         damage(path)
         monkeypatch.setattr(raycast, "_TABLES", type(raycast._TABLES)())
         again = raycast.ray_table(g)
         assert again.codes.tobytes() == built.codes.tobytes()
-        assert table_cache.load(path.stem, built.codes.size) is not None  # rewritten whole
+        assert len(list(cache.glob("*.npy"))) == 1  # the damaged file went, the rebuilt one came
+        assert table_cache.load(key, built.codes.size) is not None  # rewritten whole
 
 
 def test_no_cache_folder_or_an_unwritable_one_still_gives_the_table(tmp_path, monkeypatch):
@@ -117,9 +127,9 @@ def test_the_folder_is_pruned_least_recently_used_first(cache, monkeypatch):
     monkeypatch.setattr(table_cache, "MAX_BYTES", 3500)  # room for three of the 1,128-byte files below
     a = np.arange(500, dtype=np.uint16)
     for i, key in enumerate(("k1", "k2", "k3")):
-        table_cache.store(key, a)
-        os.utime(cache / f"{key}.npy", (1000 + i, 1000 + i))
+        path = table_cache.store(key, a)
+        os.utime(path, (1000 + i, 1000 + i))
     table_cache.load("k1", 500)  # used now: the most recent
     table_cache.store("k4", a)
-    assert sorted(p.stem for p in cache.glob("*.npy")) == ["k1", "k3", "k4"]
+    assert sorted(p.stem.split("-")[0] for p in cache.glob("*.npy")) == ["k1", "k3", "k4"]
     assert table_cache.load("k2", 500) is None and np.array_equal(table_cache.load("k4", 500), a)

@@ -1,15 +1,14 @@
 """On-disk cache of ray tables, so a world's table is built once per machine, not once per process.
 
 Building the office world's table takes ~2.7 s (every cell x 360 directions); every `difnav sim`, each
-`difnav compare` worker and `difnav emulate` paid it again. A cached table is memory-mapped read-only:
-it opens in milliseconds, processes on one machine share its pages, and only the pages a run touches
-are read.
+`difnav compare` worker and `difnav emulate` paid it again. A cached table is memory-mapped read-only
+and opened in well under 0.1 s (most of it checking its CRC); processes on one machine share its pages.
 
 Where: ``$DIFNAV_CACHE_DIR`` if set (set to an empty string: no disk cache), else
 ``$XDG_CACHE_HOME/difnav/raytables``, else ``~/.cache/difnav/raytables``. A table is found by a digest of
 everything it depends on: the grid's cells, resolution and origin, the bins, the range, the source of
-raycast.py (so a change to how tables are built never meets an old table) and numpy's version. Tables
-under MIN_BYTES are not cached (they build in well under a second); the folder is kept under
+raycast.py (so a change to how tables are built never meets an old table) and numpy's version; the
+file's name also carries a CRC-32 of its contents, checked on load. Tables under MIN_BYTES are not cached (they build in well under a second); the folder is kept under
 MAX_BYTES by removing the least recently used. The cache is an optimisation only: a folder that
 cannot be written, or a file that is damaged, means the table is built as before, silently.
 """
@@ -19,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -57,23 +57,39 @@ def table_key(grid, n_bins: int, max_range: float) -> str:
     return h.hexdigest()
 
 
+def _crc(codes: np.ndarray) -> int:
+    return zlib.crc32(memoryview(np.ascontiguousarray(codes)).cast("B"))
+
+
 def load(key: str, size: int) -> np.ndarray | None:
-    """The cached codes named ``key`` (read-only, memory-mapped), or None if absent or unusable."""
+    """The cached codes named ``key`` (read-only, memory-mapped), or None if absent or unusable.
+
+    The file's name carries a CRC-32 of its contents, checked on every load (~50 ms for the office's
+    70 MB, against ~2.7 s to build): a damaged file is removed and the table rebuilt.
+    """
     folder = cache_dir()
     if folder is None:
         return None
-    path = folder / f"{key}.npy"
     try:
-        codes = np.load(path, mmap_mode="r", allow_pickle=False)
-    except (OSError, ValueError, EOFError):
-        return None
-    if codes.dtype != np.uint16 or codes.shape != (size,):
-        return None
-    try:
-        os.utime(path)  # least recently used goes first when pruning
+        candidates = sorted(folder.glob(f"{key}-*.npy"))
     except OSError:
-        pass
-    return np.asarray(codes)  # a plain ndarray view of the map: no memmap subclass on every gather
+        return None
+    for path in candidates:
+        try:
+            crc = int(path.stem.rsplit("-", 1)[1], 16)
+            codes = np.load(path, mmap_mode="r", allow_pickle=False)
+            ok = codes.dtype == np.uint16 and codes.shape == (size,) and _crc(codes) == crc
+        except (OSError, ValueError, EOFError, IndexError):
+            ok = False
+        if not ok:
+            _remove(path)
+            continue
+        try:
+            os.utime(path)  # least recently used goes first when pruning
+        except OSError:
+            pass
+        return np.asarray(codes)  # a plain ndarray view of the map: no memmap subclass on every gather
+    return None
 
 
 def store(key: str, codes: np.ndarray) -> Path | None:
@@ -87,7 +103,7 @@ def store(key: str, codes: np.ndarray) -> Path | None:
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.save(fh, np.ascontiguousarray(codes), allow_pickle=False)
-            path = folder / f"{key}.npy"
+            path = folder / f"{key}-{_crc(codes):08x}.npy"
             os.replace(tmp, path)
         except BaseException:
             _remove(Path(tmp))
