@@ -41,10 +41,14 @@ def main() -> None:
     build = time.perf_counter() - t0
     key = table_cache.table_key(g, table.n_bins, table.max_range)
     stored = table_cache.store(key, table.codes) is not None
-    t0 = time.perf_counter()
-    cached = table_cache.load(key, table.codes.size) if stored else None
-    opened = time.perf_counter() - t0
+    size = table.codes.size
+    # One table alive at a time, as in a run (a build, or the cached copy): two would double the peak memory
     del table
+    t0 = time.perf_counter()
+    cached = table_cache.load(key, size) if stored else None
+    opened = time.perf_counter() - t0
+    have_cached = cached is not None
+    del cached  # the model below opens its own
     sm = SonarModel(g, world.sonar, np.random.default_rng(0))
     rng = np.random.default_rng(1)
     poses = []
@@ -71,7 +75,7 @@ def main() -> None:
         body.step(v, w, 0.1)
     body_rate = len(cmds) / (time.perf_counter() - t0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    if cached is not None:
+    if have_cached:
         print(f"  ray table from disk    {opened * 1e3:8.1f} ms  (memory-mapped, CRC-32 of the contents checked)")
     else:
         print("  ray table from disk         -     (no disk cache: DIFNAV_CACHE_DIR is empty or not writable)")
