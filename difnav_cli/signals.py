@@ -1,5 +1,7 @@
-"""Holding Ctrl-C and SIGTERM back while something must finish whole (the robot's stop sequence, a log's
-last lines), then delivering them.
+"""Ctrl-C and SIGTERM while something must finish whole (the robot's stop sequence, a log's last lines).
+
+``StopSignals`` (a whole command): the first signal stops, later ones are ignored. ``deferred_interrupts``
+(a critical section, e.g. the stop sequence itself): signals are held and delivered at its end.
 
 A second Ctrl-C is a common reflex: pressed while `difnav run` writes STOP, VEL 0, RVEL 0, ENABLE 0,
 CLOSE, it raised KeyboardInterrupt between two packets and cut the sequence short, leaving the robot
@@ -49,3 +51,49 @@ def _deliver(signum: int, handler) -> None:
             raise KeyboardInterrupt
         os.kill(os.getpid(), signum)  # the default action (SIGTERM: end the process), now
     # SIG_IGN: nothing to deliver
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
+
+
+class StopSignals:
+    """Within the block the first SIGINT raises KeyboardInterrupt and the first SIGTERM ``Terminated``;
+    every later one is ignored, so the shutdown they started (the robot's stop sequence, the summary,
+    the log's last line) runs to its end. A second Ctrl-C a fraction of a millisecond after the first
+    used to raise again while the first was being handled, skipping all of that.
+
+    ``exit_code(default)`` is 143 (128 + 15) after a SIGTERM, else ``default``. Wrap the whole command,
+    summary and log included.
+    """
+
+    def __init__(self) -> None:
+        self.terminated = False
+        self.stopping = False
+        self._old: dict = {}
+
+    def _handler(self, signum, frame):  # noqa: ARG002
+        if self.stopping:
+            return  # already stopping: the shutdown in progress must not be cut short
+        self.stopping = True
+        if signum == signal.SIGTERM:
+            self.terminated = True
+            raise Terminated()
+        raise KeyboardInterrupt()
+
+    def __enter__(self) -> "StopSignals":
+        for s in (signal.SIGINT, signal.SIGTERM):
+            self._old[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, handler in self._old.items():
+            signal.signal(s, handler)
+        self._old = {}
+
+    def finishing(self) -> None:
+        """From now on ignore both signals: the command is only writing out what it has."""
+        self.stopping = True
+
+    def exit_code(self, code: int) -> int:
+        return 143 if self.terminated else code

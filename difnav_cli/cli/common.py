@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import signal
 import sys
 from pathlib import Path
 from typing import Iterator
@@ -37,52 +36,6 @@ def cli_errors() -> Iterator[None]:
     except UnknownName as exc:  # e.g. --fusion diff: a usage error with a suggestion
         err_console.print(f"difnav: error: {exc}", markup=False)
         raise typer.Exit(EXIT_USAGE)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
-
-
-class StopSignals:
-    """Within the block the first SIGINT raises KeyboardInterrupt and the first SIGTERM ``Terminated``;
-    every later one is ignored, so the shutdown they started (the robot's stop sequence, the summary,
-    the log's last line) runs to its end. A second Ctrl-C a fraction of a millisecond after the first
-    used to raise again while the first was being handled, skipping all of that.
-
-    ``exit_code(default)`` is 143 (128 + 15) after a SIGTERM, else ``default``. Wrap the whole command,
-    summary and log included.
-    """
-
-    def __init__(self) -> None:
-        self.terminated = False
-        self.stopping = False
-        self._old: dict = {}
-
-    def _handler(self, signum, frame):  # noqa: ARG002
-        if self.stopping:
-            return  # already stopping: the shutdown in progress must not be cut short
-        self.stopping = True
-        if signum == signal.SIGTERM:
-            self.terminated = True
-            raise Terminated()
-        raise KeyboardInterrupt()
-
-    def __enter__(self) -> "StopSignals":
-        for s in (signal.SIGINT, signal.SIGTERM):
-            self._old[s] = signal.signal(s, self._handler)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        for s, handler in self._old.items():
-            signal.signal(s, handler)
-        self._old = {}
-
-    def finishing(self) -> None:
-        """From now on ignore both signals: the command is only writing out what it has."""
-        self.stopping = True
-
-    def exit_code(self, code: int) -> int:
-        return 143 if self.terminated else code
 
 
 def default_rules_path() -> Path:

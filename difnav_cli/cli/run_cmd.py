@@ -11,10 +11,11 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import (StopSignals, cli_errors, default_rules_path, err_console, finite,
+from difnav_cli.cli.common import (cli_errors, default_rules_path, err_console, finite,
                                    refuse_to_overwrite)
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
+from difnav_cli.signals import StopSignals
 
 
 def _parse_factors(text: str):

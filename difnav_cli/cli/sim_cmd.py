@@ -11,9 +11,10 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import StopSignals, cli_errors, default_rules_path, finite, refuse_to_overwrite
+from difnav_cli.cli.common import cli_errors, default_rules_path, finite, refuse_to_overwrite
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
+from difnav_cli.signals import StopSignals
 
 
 def register(app: typer.Typer) -> None:
