@@ -71,3 +71,17 @@ def refuse_to_overwrite(output: Path | None, option: str, *inputs: Path | None) 
         if path is not None and path.exists() and out == path.resolve():
             raise DifnavError(f"{option} {output} is an input file of this command: refusing to overwrite it",
                               exit_code=EXIT_USAGE)
+
+
+def check_outputs(log: Path | None, plot: Path | None, *inputs: Path | None) -> Path | None:
+    """Check a command's --log and --plot before any work (a bad name must not cost a finished run):
+    neither may overwrite an input, nor each other. Returns the plot file that will be written."""
+    refuse_to_overwrite(log, "--log", *inputs)
+    if plot is None:
+        return None
+    from difnav_cli.plot import check_plot_path
+
+    plot = check_plot_path(plot)
+    if log is not None and log.resolve() == plot.resolve():
+        raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=EXIT_USAGE)
+    return plot

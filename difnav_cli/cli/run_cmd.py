@@ -11,8 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import (cli_errors, default_rules_path, err_console, finite,
-                                   refuse_to_overwrite)
+from difnav_cli.cli.common import check_outputs, cli_errors, default_rules_path, err_console, finite
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
@@ -84,13 +83,7 @@ def run(
             raise DifnavError(f"--host-baud expects one of {sorted(p2os.HOSTBAUD_RATES.values())}, "
                               f"but got {host_baud}", exit_code=2)
         rules_path = rules or default_rules_path()
-        refuse_to_overwrite(log, "--log", rules_path)
-        if plot is not None:  # before the run: an unwritable plot name must not cost a finished run
-            from difnav_cli.plot import check_plot_path
-
-            plot = check_plot_path(plot)
-            if log is not None and log.resolve() == plot.resolve():
-                raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=2)
+        plot = check_outputs(log, plot, rules_path)
         rb = load_rulebase(rules_path)
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))

@@ -11,9 +11,8 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import cli_errors, default_rules_path, finite, refuse_to_overwrite
+from difnav_cli.cli.common import check_outputs, cli_errors, default_rules_path, finite
 from difnav_cli.cli.live import LiveView, summary_table
-from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
 
 
@@ -50,13 +49,7 @@ def sim(
     console = Console(highlight=False)
     with cli_errors():
         rules_path = rules or default_rules_path()
-        refuse_to_overwrite(log, "--log", world, rules_path)
-        if plot is not None:  # before the run: an unwritable plot name must not cost a finished run
-            from difnav_cli.plot import check_plot_path
-
-            plot = check_plot_path(plot)
-            if log is not None and log.resolve() == plot.resolve():
-                raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=2)
+        plot = check_outputs(log, plot, world, rules_path)
         rb = load_rulebase(rules_path)
         w = load_runnable_world(world, rb.robot.radius)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),

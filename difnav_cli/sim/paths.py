@@ -39,7 +39,6 @@ def shortest_path(grid, start, goal, radius: float) -> tuple[float, list[tuple[i
     free = free_space(grid, radius).ravel().tolist()
     s, g = sj * w + si, gj * w + gi
     free[s] = free[g] = True
-    res = grid.resolution
     steps = [(1, 1.0), (-1, 1.0), (w, 1.0), (-w, 1.0),
              (w + 1, _SQRT2), (w - 1, _SQRT2), (-w + 1, _SQRT2), (-w - 1, _SQRT2)]
     dist = {s: 0.0}
