@@ -57,7 +57,8 @@ class SonarModel:
     Speed: everything that depends only on the heading (mount positions, ray bins) is tabulated per
     heading bin (the heading is quantised to the table's 1 deg bins anyway; at the 0.26 m mount
     radius that moves a transducer by at most 2 mm), and noise is drawn in blocks, so a read is a
-    couple of dozen numpy operations on 80-element arrays.
+    couple of dozen numpy operations on 80-element arrays; with the C extension (``_ring.c``) it is
+    one loop over the same operations.
     """
 
     _BLOCK = 1024  # rings of noise drawn at once
