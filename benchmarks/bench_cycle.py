@@ -1,11 +1,12 @@
 """Benchmark: one full control cycle (16 ranges in, command out) on the scalar path.
 
-Target (issue 3): median <= 40 us per cycle in pure Python. Prints the median, 10th and 90th
-percentiles over a synthetic drive down a corridor with random sonar noise, for
+No target: the robot's cycle is 100 ms, and the simulator's whole loop (benchmarks/bench_sim.py,
+>= 10,000 steps/s) is the figure that matters. Prints the median, 10th and 90th percentiles over a
+synthetic drive down a corridor with random sonar noise, for
   (a) the real supervisor from rules/paper.yaml, when the rule base loads, and
   (b) a constant stand-in supervisor (the cycle's own cost: hold, features, controllers, DIF, limits).
 
-    /tmp/dev/bin/python benchmarks/bench_cycle.py [--n 20000]
+    python benchmarks/bench_cycle.py [--n 20000]
 """
 
 from __future__ import annotations
@@ -100,7 +101,7 @@ def bench(cycle: ControlCycle, n: int) -> list[float]:
 def report(label: str, times: list[float]) -> None:
     q = statistics.quantiles(times, n=10)
     print(f"{label:<34} median {statistics.median(times):6.1f} us   p10 {q[0]:6.1f}   p90 {q[-1]:6.1f}   "
-          f"(n={len(times)}, target median <= 40 us)")
+          f"(n={len(times)})")
 
 
 def main() -> None:

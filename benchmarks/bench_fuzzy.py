@@ -55,10 +55,8 @@ def main() -> int:
     scalar_run(sup.covariances)
     batch_run()  # warm-up
     scalar = statistics.median(scalar_run(sup.covariances) for _ in range(args.repeats))
-    reference = statistics.median(scalar_run(sup.covariances_reference) for _ in range(max(1, args.repeats // 2)))
     batch = statistics.median(batch_run() for _ in range(args.repeats))
     print(f"  scalar path (4 covariances)       {scalar:8.2f} us/situation   (target <= 8)")
-    print(f"  scalar reference loops            {reference:8.2f} us/situation   (not used per cycle)")
     print(f"  batch path at n = {args.n:<6d}          {batch:8.3f} us/situation   (target <= 1)")
     return 0
 

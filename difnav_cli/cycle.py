@@ -3,8 +3,8 @@
     ranges -> dropout hold -> features -> supervisor R_i -> controllers (v_i, w_i)
            -> fusion (DIF) -> velocity and acceleration limits -> command
 
-The cycle is on the robot's 100 ms path, so it works on plain floats and tuples and builds few
-objects: the record keeps the fusion result and the features and derives the rest on access.
+The record keeps the fusion result and the features and derives the rest (R_v, shares, fused) on
+access.
 """
 
 from __future__ import annotations
@@ -21,11 +21,6 @@ from difnav_cli.params import RobotParams, SonarParams
 from difnav_cli.sensing.features import Features, extract_features
 from difnav_cli.sensing.sonar import SonarHold
 
-_new = tuple.__new__
-_object_new = object.__new__
-_object_setattr = object.__setattr__
-
-
 class SupervisorLike(Protocol):
     """What the cycle needs of the fuzzy supervisor (difnav_cli/fuzzy/supervisor.py)."""
 
@@ -37,8 +32,8 @@ class SupervisorLike(Protocol):
 class StepRecord(NamedTuple):
     """Everything one control cycle decided (what the live views, run logs and tests read).
 
-    Immutable; a NamedTuple rather than a frozen dataclass because it is built every cycle and
-    costs a quarter as much. Derived views (R_v, R_w, shares, fused) are properties.
+    Immutable (a NamedTuple: logs and views unpack it like a tuple). Derived views (R_v, R_w,
+    shares, fused) are properties.
 
     features: the features of the held ring (m); names: controller names, in the order of every
     per-controller tuple; proposals: (v m/s, w rad/s) per controller; R: unscaled covariances from
@@ -61,14 +56,12 @@ class StepRecord(NamedTuple):
     @property
     def R_v(self) -> tuple[float, ...]:
         """Covariances of the v filter (m^2/s^2): R * v_max^2."""
-        s = self.scale_v
-        return tuple([r * s for r in self.R])
+        return tuple(r * self.scale_v for r in self.R)
 
     @property
     def R_w(self) -> tuple[float, ...]:
         """Covariances of the w filter (rad^2/s^2): R * w_max^2."""
-        s = self.scale_w
-        return tuple([r * s for r in self.R])
+        return tuple(r * self.scale_w for r in self.R)
 
     @property
     def share_v(self) -> tuple[float, ...]:
@@ -124,17 +117,12 @@ class ControlCycle:
                               f"the supervisor covers: {', '.join(sup_names) or '(none)'}", exit_code=1)
         # the supervisor's output order may differ from the controller list: permute once per cycle
         self._perm = None if sup_names == self.names else tuple(sup_names.index(n) for n in self.names)
-        self._proposers = tuple(c.propose for c in self.controllers)  # bound once, not per cycle
         self.fusion = fusion
         fusion.names = self.names
         self.robot = robot
         self.sonar = sonar
         self.hold = SonarHold(sonar)
         self.limiter = CommandLimiter(robot)
-        self._max_range = float(sonar.max_range)
-        self._tol = float(robot.goal_tolerance)
-        self._sv = robot.v_max * robot.v_max
-        self._sw = robot.w_max * robot.w_max
 
     @classmethod
     def from_rulebase(cls, rb: Any) -> "ControlCycle":
@@ -158,26 +146,24 @@ class ControlCycle:
     def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float]) -> StepRecord:
         """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord."""
         held = self.hold.update(ranges)
-        f = extract_features(held, self._max_range)
+        f = extract_features(held, self.sonar.max_range)
         R = self.supervisor.covariances(f.d_min, f.side_product, f.side_min)
-        perm = self._perm
-        if perm is not None:
-            R = tuple([float(R[i]) for i in perm])
-        elif type(R) is not tuple:
-            R = tuple(map(float, R))
-        # Situation is a frozen dataclass whose generated __init__ (object.__setattr__ per field) costs
-        # 1.2 us against 0.85 us for this; the object is the same (same class, same instance __dict__)
-        situation = _object_new(Situation)
-        _object_setattr(situation, "__dict__", {"features": f, "pose": pose, "goal": goal})
-        proposals = tuple([propose(situation) for propose in self._proposers])
+        if self._perm is None:
+            R = tuple(float(r) for r in R)
+        else:
+            R = tuple(float(R[i]) for i in self._perm)
+        situation = Situation(features=f, pose=pose, goal=goal)
+        proposals = tuple(c.propose(situation) for c in self.controllers)
         result = self.fusion.fuse(proposals, R)
         distance = math.hypot(goal[0] - pose.x, goal[1] - pose.y)
-        reached = distance < self._tol
+        reached = distance < self.robot.goal_tolerance
         if reached:
             # at the goal the command is zero: the robot's own deceleration limits bring it to rest
             command = (0.0, 0.0)
             self.limiter.reset()
         else:
             command = self.limiter.apply(result.v, result.w)
-        # tuple.__new__: the NamedTuple without its Python-level __new__ (all fields given; as in _make)
-        return _new(StepRecord, (f, self.names, proposals, R, result, command, distance, reached, self._sv, self._sw))
+        return StepRecord(features=f, names=self.names, proposals=proposals, R=R, fusion=result, command=command,
+                          distance_to_goal=distance, goal_reached=reached,
+                          scale_v=self.robot.v_max * self.robot.v_max,
+                          scale_w=self.robot.w_max * self.robot.w_max)

@@ -45,10 +45,7 @@ class CommandLimiter:
         """Limit (v, w) and remember the result as the previous command."""
         if not (math.isfinite(v) and math.isfinite(w)):  # never pass a NaN to the motors
             v, w = 0.0, 0.0
-        vm, wm, pv, pw, dv, dw = self.v_max, self.w_max, self.v, self.w, self.dv, self.dw
-        v = vm if v > vm else (-vm if v < -vm else v)
-        w = wm if w > wm else (-wm if w < -wm else w)
-        v = pv + dv if v > pv + dv else (pv - dv if v < pv - dv else v)
-        w = pw + dw if w > pw + dw else (pw - dw if w < pw - dw else w)
+        v = clamp(clamp(v, -self.v_max, self.v_max), self.v - self.dv, self.v + self.dv)
+        w = clamp(clamp(w, -self.w_max, self.w_max), self.w - self.dw, self.w + self.dw)
         self.v, self.w = v, w
         return v, w

@@ -52,7 +52,7 @@ def test_record_contents():
     cyc = build(sup)
     rec = cyc.step(CORRIDOR, Pose(0.0, 0.2, 0.1), (10.0, 0.0))
     assert isinstance(rec, StepRecord)
-    # built with tuple.__new__ on the hot path: every field must be present
+    # every field present, the optional ones included
     assert len(rec) == len(StepRecord._fields) and len(rec.features) == len(type(rec.features)._fields)
     assert rec.features.left_wall is not None and len(rec.features.left_wall) == 2
     f = rec.features

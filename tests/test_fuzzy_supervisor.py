@@ -95,20 +95,34 @@ def test_nothing_fires_means_distrust():
     assert np.all(SUP.covariances_batch([float("nan")], [1.0], [1.0]) == TB)
 
 
-def test_generated_scalar_path_equals_reference_loops():
+def brute_force_covariances(x):
+    """Every rule of every table, fired or not, as the paper's fuzzy mean sum(beta b) / sum(beta)."""
+    from difnav_cli.fuzzy.engine import fuzzy_mean
+
+    def mu(inp, set_name):
+        fs = RB.fuzzy.input(inp)
+        return fs.sets[fs.set_names.index(set_name)].build().mu(x[("d_min", "side_product", "side_min").index(inp)])
+
+    values = RB.fuzzy.singleton_values
+    out = {}
+    for t in RB.fuzzy.tables:
+        betas, cells = [], []
+        for i, r in enumerate(t.row_sets):
+            for j, c in enumerate(t.column_sets):
+                betas.append(mu(t.rows, r) * mu(t.columns, c))  # product conjunction (paper.yaml)
+                cells.append(t.cells[i][j])
+        for k, name in enumerate(t.outputs):
+            out[name] = fuzzy_mean(betas, [values[cell[k]] for cell in cells])
+    return tuple(out[n] for n in SUP.names)
+
+
+def test_scalar_path_equals_a_brute_force_fuzzy_mean():
     rng = np.random.default_rng(1)
-    for d_min, d_l, d_r in rng.uniform(0.0, 5.0, size=(300, 3)):
-        x = (d_min, d_l * d_r, min(d_l, d_r))
-        assert SUP.covariances(*x) == SUP.covariances_reference(*x)
-
-
-def test_breakpoints_exactly():
-    # at every breakpoint the generated code must pick the same branch as trapezoid_mu
-    pts = [0.0, 0.3, 0.6, 1.0, 1.5, 2.2, 5.0]
-    for d in pts:
-        for s in pts:
-            x = (d, s * s, s)
-            assert SUP.covariances(*x) == SUP.covariances_reference(*x)
+    pts = [0.0, 0.3, 0.6, 1.0, 1.5, 2.2, 5.0]  # the breakpoints themselves, where a branch could slip
+    situations = [(d, s * s, s) for d in pts for s in pts]
+    situations += [(d_min, d_l * d_r, min(d_l, d_r)) for d_min, d_l, d_r in rng.uniform(0.0, 5.0, size=(300, 3))]
+    for x in situations:
+        assert SUP.covariances(*x) == pytest.approx(brute_force_covariances(x), rel=REL)
 
 
 distance = st.floats(min_value=0.0, max_value=5.0, allow_nan=False)

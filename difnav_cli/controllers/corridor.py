@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
-from difnav_cli.controllers.wall_following import goal_heading_error
+from difnav_cli.controllers.goal import goal_handover
 
 
 @dataclass(frozen=True)
@@ -53,11 +53,9 @@ class Corridor(Controller):
         f = situation.features
         left, right = f.left_wall, f.right_wall
         p = self.params
-        radius = p.goal_radius
-        if radius > 0.0:
-            th_goal = goal_heading_error(situation, radius)
-            if th_goal is not None:  # near the goal: hand over to the line to the goal
-                return p.v_c * math.cos(th_goal), -p.k_th * math.tanh(th_goal)
+        handover = goal_handover(situation, p.goal_radius, p.v_c, p.k_th)
+        if handover is not None:
+            return handover
         if left is not None and right is not None:
             x_err = 0.5 * (right.distance - left.distance)
             th_err = -0.5 * (left.angle + right.angle)
@@ -66,7 +64,4 @@ class Corridor(Controller):
             th_err = -(left if left is not None else right).angle
         else:
             return p.v_c, 0.0
-        # corridor_law, inlined (hot path; tests check the two agree)
-        v = p.v_c * math.cos(th_err)
-        s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0
-        return v, -p.k_th * math.tanh(th_err) - p.k_x * v * x_err * s
+        return corridor_law(x_err, th_err, p.v_c, p.k_th, p.k_x)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
@@ -37,11 +36,6 @@ class ObstacleAvoidanceParams:
 
 #: Axis direction (rad) and its cosine for each front sonar 0..7 (+90 .. -90 deg), in ring order.
 _DIRECTIONS = tuple((SONAR_POSES[i][2], math.cos(SONAR_POSES[i][2])) for i in FRONT)
-_DIRECTION_ANGLES = tuple(d for d, _ in _DIRECTIONS)
-_EIGHT = tuple(range(len(FRONT)))
-#: The negated angles, increasing, for bisect (the directions are in decreasing angle).
-_NEG_ANGLES = tuple(-d for d in _DIRECTION_ANGLES)
-assert all(a > b for a, b in zip(_DIRECTION_ANGLES, _DIRECTION_ANGLES[1:])) and len(_DIRECTION_ANGLES) == 8
 assert FRONT == tuple(range(len(FRONT)))  # propose() zips the ring's first sonars with _DIRECTIONS
 
 
@@ -146,11 +140,8 @@ class ObstacleAvoidance(Controller):
 
     def __init__(self, params, robot):
         super().__init__(params, robot)
-        self._hw2 = (robot.radius + params.path_margin) ** 2
-        self._table = path_table(robot.radius + params.path_margin) if params.free_on == "path" else ()
-        # _propose_path's two-pointer walk needs distinct penalties within each side of the bearing:
-        # true for a goal_bias whose products with 0.3..4.8 rad stay normal floats (see there)
-        self._merge_ok = 1e-300 <= params.goal_bias <= 1e300
+        self._half_width = robot.radius + params.path_margin
+        self._table = path_table(self._half_width) if params.free_on == "path" else ()
 
     def propose(self, situation: Situation) -> tuple[float, float]:
         p = self.params
@@ -158,135 +149,36 @@ class ObstacleAvoidance(Controller):
         gx, gy = situation.goal
         bearing = math.remainder(math.atan2(gy - pose.y, gx - pose.x) - pose.theta, _TAU)  # [-pi, pi]
         f = situation.features
-        widen = p.widen
         if p.free_on == "path":
-            return self._propose_path(f, bearing)
-        if widen == 1:  # the default: erode() unrolled (hot path)
-            r0, r1, r2, r3, r4, r5, r6, r7 = f.ranges[:8]
-            a = r0 if r0 < r1 else r1
-            b = r1 if r1 < r2 else r2
-            c = r2 if r2 < r3 else r3
-            d = r3 if r3 < r4 else r4
-            e = r4 if r4 < r5 else r5
-            g = r5 if r5 < r6 else r6
-            h = r6 if r6 < r7 else r7
-            ranges = (a, a if a < b else b, b if b < c else c, c if c < d else d,
-                      d if d < e else e, e if e < g else g, g if g < h else h, h)
+            free = self._path_gaps(f.ranges)
         else:
-            ranges = f.ranges[:8]
-            for _ in range(widen):
-                ranges = erode(ranges)
+            free = f.ranges[:len(FRONT)]
+            for _ in range(p.widen):
+                free = erode(free)
         cap, bias = p.range_cap, p.goal_bias
         best = -math.inf
-        best_dir = 0.0
-        best_cos = 1.0
-        best_r = 0.0
-        for r, (direction, c) in zip(ranges, _DIRECTIONS):
+        best_dir, best_cos, best_free = 0.0, 1.0, 0.0
+        for r, (direction, c) in zip(free, _DIRECTIONS):  # strict >: ties go to the first in ring order
             score = (r if r < cap else cap) - bias * abs(direction - bearing)
             if score > best:
-                best, best_dir, best_cos, best_r = score, direction, c, r
-        k = speed_factor(best_r if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
+                best, best_dir, best_cos, best_free = score, direction, c, r
+        k = speed_factor(best_free if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
         m = p.min_speed_factor
         v = self.robot.v_max * k * (best_cos if best_cos > m else m)
         return v, p.k_w * best_dir
 
-    def _propose_path(self, f, bearing: float) -> tuple[float, float]:
-        """free_on path: score each direction with its path_gap (from the precomputed table).
-
-        Directions are visited from the goal's outward, and the scan stops once even a free
-        direction (score range_cap - goal_bias |direction - bearing|) cannot beat the best: in open
-        space one or two gaps are computed instead of eight. Ties still go to the first in ring order.
-
-        The visiting order is the stable sort of the eight directions by their penalty
-        goal_bias |direction - bearing|, produced by a two-pointer walk instead of sorted(): the
-        directions are in decreasing angle, so those at or left of the bearing (indices < k) have
-        penalties non-decreasing leftwards and the others non-decreasing rightwards; merging the two
-        runs outward from the bearing, taking the left one on a tie (its ring index is smaller),
-        gives exactly the stable order. That needs no tie inside one run, true whenever goal_bias is
-        a normal float well inside the float range (the angles are 20 deg apart, so their penalties
-        differ by far more than rounding), and for |bearing| <= 4 rad (propose gives [-pi, pi]; a
-        huge bearing would round all |direction - bearing| alike). Otherwise (goal_bias 0, NaN
-        bearing, ...) the sorted() scan runs as before.
-        """
-        if not (self._merge_ok and -4.0 <= bearing <= 4.0):  # NaN: False
-            return self._propose_path_sorted(f, bearing)
-        p = self.params
-        rr = f.ranges
-        h2 = self._hw2
-        cap, bias = p.range_cap, p.goal_bias
-        table = self._table
-        sqrt = math.sqrt
-        inf = math.inf
-        angles = _DIRECTION_ANGLES
-        best = -inf
-        best_j = 8
-        best_r = 0.0
-        # k = number of directions at or left of the bearing (angle >= bearing); bisect on the negated angles
-        i = bisect_right(_NEG_ANGLES, -bearing) - 1  # next left candidate (walks to 0)
-        j = i + 1                                    # next right candidate (walks to 7)
-        # inf marks an exhausted run: real penalties are finite (bias <= 1e300, |angle - bearing| <= 5.6)
-        pen_i = bias * abs(angles[i] - bearing) if i >= 0 else inf
-        pen_j = bias * abs(angles[j] - bearing) if j < 8 else inf
-        while True:
-            if pen_i <= pen_j:  # a tie takes the left run: its ring index is the smaller, as in the stable sort
-                if i < 0:  # both runs exhausted
-                    break
-                n, pen = i, pen_i
-                i -= 1
-                pen_i = bias * abs(angles[i] - bearing) if i >= 0 else inf
-            else:
-                n, pen = j, pen_j
-                j += 1
-                pen_j = bias * abs(angles[j] - bearing) if j < 8 else inf
-            if cap - pen < best:
-                break
-            g = inf
-            for s, a0, a1, l0, l1, lo, hi in table[n]:
-                r = rr[s]
-                if lo < r < hi:
-                    lat = l0 + r * l1
-                    gap = a0 + r * a1 - sqrt(h2 - lat * lat)
-                    if gap < g:
-                        g = gap
-            if g < 0.0:
-                g = 0.0
-            score = (g if g < cap else cap) - pen
-            if score > best or (score == best and n < best_j):
-                best, best_j, best_r = score, n, g
-        direction, c = _DIRECTIONS[best_j]
-        k = speed_factor(best_r if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
-        m = p.min_speed_factor
-        return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
-
-    def _propose_path_sorted(self, f, bearing: float) -> tuple[float, float]:
-        """_propose_path with the visiting order from sorted() (any goal_bias, any bearing, NaN included)."""
-        p = self.params
-        rr = f.ranges
-        h2 = self._hw2
-        cap, bias = p.range_cap, p.goal_bias
-        table = self._table
-        best = -math.inf
-        best_j = 8
-        best_r = 0.0
-        pens = [bias * abs(d - bearing) for d in _DIRECTION_ANGLES]
-        for j in sorted(_EIGHT, key=pens.__getitem__):  # stable: equal penalties keep ring order
-            pen = pens[j]
-            if cap - pen < best:
-                break
+    def _path_gaps(self, ranges) -> list[float]:
+        """free_on path: path_gap of each front direction (m, >= 0), from the precomputed table."""
+        h2 = self._half_width ** 2
+        gaps = []
+        for rows in self._table:
             g = math.inf
-            for i, a0, a1, l0, l1, lo, hi in table[j]:
-                r = rr[i]
+            for i, a0, a1, l0, l1, lo, hi in rows:
+                r = ranges[i]
                 if lo < r < hi:
                     lat = l0 + r * l1
                     gap = a0 + r * a1 - math.sqrt(h2 - lat * lat)
                     if gap < g:
                         g = gap
-            if g < 0.0:
-                g = 0.0
-            score = (g if g < cap else cap) - pen
-            if score > best or (score == best and j < best_j):
-                best, best_j, best_r = score, j, g
-        direction, c = _DIRECTIONS[best_j]
-        k = speed_factor(best_r if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
-        m = p.min_speed_factor
-        return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
+            gaps.append(0.0 if g < 0.0 else g)
+        return gaps

@@ -47,10 +47,4 @@ class PointToPoint(Controller):
         dy = gy - pose.y
         rho = math.hypot(dx, dy)
         alpha = math.remainder(math.atan2(dy, dx) - pose.theta, _TAU)  # wrapped to [-pi, pi]
-        p = self.params
-        # point_to_point_law, inlined (hot path; tests check the two agree)
-        t = math.tanh(p.k_rho * rho)
-        g = t / rho if rho > 1e-9 else p.k_rho
-        ca = math.cos(alpha)
-        v_max = self.robot.v_max
-        return v_max * t * ca, p.k_w * alpha + v_max * g * math.sin(alpha) * ca
+        return point_to_point_law(rho, alpha, self.robot.v_max, self.params.k_rho, self.params.k_w)

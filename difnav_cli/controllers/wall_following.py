@@ -7,8 +7,7 @@ from dataclasses import dataclass
 
 from difnav_cli.config.fields import param
 from difnav_cli.controllers.base import CONTROLLERS, Controller, Situation
-
-
+from difnav_cli.controllers.goal import goal_handover
 
 @dataclass(frozen=True)
 class WallFollowingParams:
@@ -39,20 +38,6 @@ def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th:
     return v, w
 
 
-def goal_heading_error(situation: Situation, radius: float) -> float | None:
-    """Heading relative to the line to the goal (rad, = -bearing error), or None beyond ``radius`` (m).
-
-    Used by the wall-guided controllers to hand over near the goal: aligned with that line at offset
-    0, their own law v = v0 cos(th~), w = -k_th tanh(th~) drives to the goal (rho' = -v0 cos^2(th~)).
-    """
-    pose = situation.pose
-    dx = situation.goal[0] - pose.x
-    dy = situation.goal[1] - pose.y
-    if dx * dx + dy * dy >= radius * radius:
-        return None
-    return -math.remainder(math.atan2(dy, dx) - pose.theta, 2.0 * math.pi)
-
-
 @CONTROLLERS.register("wall_following")
 class WallFollowing(Controller):
     """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w.
@@ -76,11 +61,9 @@ class WallFollowing(Controller):
         f = situation.features
         left, right = f.left_wall, f.right_wall
         p = self.params
-        radius = p.goal_radius
-        if radius > 0.0:
-            th_goal = goal_heading_error(situation, radius)
-            if th_goal is not None:  # near the goal: hand over to the line to the goal
-                return p.v_w * math.cos(th_goal), -p.k_th * math.tanh(th_goal)
+        handover = goal_handover(situation, p.goal_radius, p.v_w, p.k_th)
+        if handover is not None:
+            return handover
         if left is not None and (right is None or left.distance <= right.distance):
             wall, side = left, 1
         elif right is not None:
@@ -94,7 +77,4 @@ class WallFollowing(Controller):
             half = 0.5 * (left.distance + right.distance)
             if half < d_ref:
                 d_ref = half
-        # wall_following_law, inlined (hot path; tests check the two agree)
-        v = p.v_w * math.cos(th_err)
-        s = math.sin(th_err) / th_err if abs(th_err) > 1e-9 else 1.0
-        return v, -p.k_th * math.tanh(th_err) + side * p.k_d * v * (wall.distance - d_ref) * s
+        return wall_following_law(wall.distance - d_ref, th_err, side, p.v_w, p.k_th, p.k_d)

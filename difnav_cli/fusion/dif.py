@@ -124,49 +124,32 @@ class DIF(FusionStrategy):
             self._build_nodes(n)
         sv, sw = self.scale_v, self.scale_w
         gv, gw = self.v_filter, self.w_filter
-        # global prediction (ChannelFilter.predict, inlined: hot path): Y- = 1/(1/Y + q), y- = Y- x_prev
-        Yp_v = 1.0 / (1.0 / gv.Y + gv.q)
-        Yp_w = 1.0 / (1.0 / gw.Y + gw.q)
-        yp_v = Yp_v * gv.x
-        yp_w = Yp_w * gw.x
+        yp_v, Yp_v = gv.predict()
+        yp_w, Yp_w = gw.predict()
         y_v, Y_v, y_w, Y_w = yp_v, Yp_v, yp_w, Yp_w
         dv = []
         dw = []
-        inf = math.inf
         for node, (z_v, z_w), r in zip(self.nodes, proposals, R):
-            if not 0.0 < r < inf:  # also false for NaN
+            if not 0.0 < r < math.inf:  # also false for NaN
                 raise ValueError(f"expected covariances > 0 and finite, but got {tuple(R)!r}")
             # Each local filter sees only the common prediction and its own observation, so it could
             # run on its controller's processor; the global filter assimilates y_i - y-, Y_i - Y-.
             yi_v, Yi_v, yi_w, Yi_w = node.update(yp_v, Yp_v, yp_w, Yp_w, z_v, z_w, r * sv, r * sw)
-            a = Yi_v - Yp_v
-            b = Yi_w - Yp_w
             y_v += yi_v - yp_v
             y_w += yi_w - yp_w
-            Y_v += a
-            Y_w += b
-            dv.append(a)
-            dw.append(b)
+            Y_v += Yi_v - Yp_v
+            Y_w += Yi_w - Yp_w
+            dv.append(Yi_v - Yp_v)
+            dw.append(Yi_w - Yp_w)
         v = y_v / Y_v
         w = y_w / Y_w
-        if v - v != 0.0 or w - w != 0.0:  # NaN or inf: keep the old state (cheaper than math.isfinite)
+        if not (math.isfinite(v) and math.isfinite(w)):  # keep the old state
             raise ValueError(f"DIF produced a non-finite output from proposals {tuple(proposals)!r}")
         gv.x, gv.Y = v, Y_v
         gw.x, gw.Y = w, Y_w
-        iv, iw = 1.0 / Y_v, 1.0 / Y_w
-        # The FusionResult is built without the frozen dataclass's generated __init__: that sets each
-        # of the seven fields with object.__setattr__ and costs about 2 us, a tenth of the DIF's share
-        # of the control cycle. The object is the same (same class, same instance __dict__, so
-        # equality, repr and attribute access are unchanged). Written out here rather than in a
-        # helper function: the extra call was 0.1 us per cycle.
-        result = _object_new(FusionResult)
-        _object_setattr(result, "__dict__", {
-            "v": v, "w": w, "share_v": tuple([a * iv for a in dv]), "share_w": tuple([b * iw for b in dw]),
-            "prior_share_v": Yp_v * iv, "prior_share_w": Yp_w * iw,
-            "extra": {"v": {"Y_prior": Yp_v, "Y": Y_v}, "w": {"Y_prior": Yp_w, "Y": Y_w}},
-        })
-        return result
-
-
-_object_new = object.__new__
-_object_setattr = object.__setattr__
+        P_v, P_w = 1.0 / Y_v, 1.0 / Y_w  # posterior variances: each share is information x P
+        return FusionResult(
+            v=v, w=w, share_v=tuple(a * P_v for a in dv), share_w=tuple(b * P_w for b in dw),
+            prior_share_v=Yp_v * P_v, prior_share_w=Yp_w * P_w,
+            extra={"v": {"Y_prior": Yp_v, "Y": Y_v}, "w": {"Y_prior": Yp_w, "Y": Y_w}},
+        )

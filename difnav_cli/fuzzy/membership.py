@@ -9,9 +9,9 @@ A shape is a small class built from its breakpoints (``points``, in the input's 
   to the left. No other breakpoint may be infinite. A vertical flank (a == b or c == d) is
   allowed: the plateau then includes that end, e.g. TS (0, 0, 0.3, 0.6) is 1 at x = 0.
 
-Every shape offers ``mu(x)`` (float), ``mu_array(x)`` (numpy), ``breakpoints()`` and, for the
-supervisor's fast path, ``as_trapezoid()``: (a, b, c, d) when the shape is a trapezoid in disguise
-(triangles are: b == c), else None. ``validate(points)`` returns a message for bad breakpoints.
+Every shape offers ``mu(x)`` (float), ``mu_array(x)`` (numpy), ``breakpoints()`` and
+``as_trapezoid()``: (a, b, c, d) when the shape is a trapezoid in disguise (triangles are: b == c),
+else None. ``validate(points)`` returns a message for bad breakpoints.
 To add a shape: subclass ``Shape``, set ``n_points``, implement the methods, decorate with
 ``@SHAPES.register("name")``.
 """
