@@ -26,6 +26,8 @@ class Job:
     seed: int
     rules: str  # path
     keep_path: bool = False
+    goal: str | None = None  # --goal NAME|X,Y (sim/goals.py), applied to the loaded world
+    start: str | None = None  # --start X,Y,DEG
 
 
 @dataclass(frozen=True)
@@ -39,10 +41,12 @@ class RunResult:
 
 
 @lru_cache(maxsize=16)
-def _world(path: str):
+def _world(path: str, goal: str | None = None, start: str | None = None):
+    from difnav_cli.sim.goals import apply_overrides
     from difnav_cli.sim.world import load_world
 
-    return load_world(path)
+    world = load_world(path)
+    return apply_overrides(world, goal, start) if (goal is not None or start is not None) else world
 
 
 @lru_cache(maxsize=4)
@@ -56,14 +60,15 @@ def run_job(job: Job) -> RunResult:
     """One episode (runs in a worker process)."""
     from difnav_cli.sim.runner import run_episode
 
-    res = run_episode(_world(job.world), _rules(job.rules), seed=job.seed, fusion=job.fusion,
+    res = run_episode(_world(job.world, job.goal, job.start), _rules(job.rules), seed=job.seed, fusion=job.fusion,
                       keep_samples=job.keep_path)
     path = tuple((round(s.pose.x, 3), round(s.pose.y, 3)) for s in res.samples[::5]) if job.keep_path else ()
     return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path)
 
 
-def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None) -> list[Job]:
-    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0))
+def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,
+              goal: str | None = None, start: str | None = None) -> list[Job]:
+    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start)
             for w in worlds for f in fusions for s in range(seeds)]
 
 
@@ -125,6 +130,7 @@ def aggregate(results: Iterable[RunResult]) -> list[dict]:
         ok = [r for r in rs if r.outcome == "goal"]
         row = {"world": world, "fusion": fusion, "runs": len(rs), "success": len(ok),
                "collisions": sum(r.outcome == "collision" for r in rs),
+               "left_map": sum(r.outcome == "left_map" for r in rs),
                "timeouts": sum(r.outcome == "timeout" for r in rs)}
         for k in INDEX_KEYS:
             vals = [r.indexes[k] for r in ok if r.indexes.get(k) is not None]

@@ -92,8 +92,10 @@ def _draw_world(ax, world) -> None:
     extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
               g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
     ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
-    ax.plot(world.start.x, world.start.y, "ks", markersize=6, label="start")
-    ax.plot(world.goal[0], world.goal[1], "k*", markersize=12, label="goal")
+    if world.start is not None:
+        ax.plot(world.start.x, world.start.y, "ks", markersize=6, label="start")
+    if world.goal is not None:  # a .map world has none until a run names one
+        ax.plot(world.goal[0], world.goal[1], "k*", markersize=12, label="goal")
 
 
 #: Least span of each axis of a path drawn without a world (m): a straight run along x stays readable.

@@ -48,6 +48,8 @@ def compare(
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json (checked before the runs start)."),
+    goal: Optional[str] = typer.Option(None, "--goal", "-g", help="Goal of every world: a named goal (any letter case) or X,Y (m); .map worlds need one."),
+    start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) of every world instead of its own."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Picture of the first world's seed-0 paths, one colour per strategy (the extension picks the format, none = PNG)."),
 ) -> None:
     """Run every world x strategy x seed and print success rates and the paper's indexes (mean ± std over successes)."""
@@ -88,9 +90,9 @@ def compare(
             plot = check_plot_path(plot)
         rb = load_rulebase(rules_path)  # fail fast, in this process, with diagnostics
         for w in worlds:
-            load_runnable_world(w, rb.robot.radius)
+            load_runnable_world(w, rb.robot.radius, goal=goal, start=start)
     plot_world = str(worlds[0]) if plot else None
-    job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world)
+    job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world, goal, start)
     workers = jobs or default_workers()
     columns = (TextColumn("[bold]compare"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
                TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())
@@ -120,7 +122,9 @@ def compare(
             from difnav_cli.plot import plot_paths
 
             paths = {r.fusion: r.path for r in results if r.path}
-            plot_paths(plot, load_world(plot_world), paths, title=f"{Path(plot_world).stem}: seed 0 per strategy")
+            from difnav_cli.sim.goals import apply_overrides
+
+            plot_paths(plot, apply_overrides(load_world(plot_world), goal, start), paths, title=f"{Path(plot_world).stem}: seed 0 per strategy")
             console.print(f"plot: {plot}")
     raise typer.Exit(130 if interrupted else 0)
 

@@ -21,7 +21,8 @@ LISTEN_DEFAULT = "tcp://127.0.0.1:8101"
 
 def emulate(
     world: Optional[Path] = typer.Option(None, "--world", "-w",
-                                         help="World file (worlds/*.yaml); free space with 5 m sonar if omitted."),
+                                         help="World file (worlds/*.yaml, or an ARIA .map); free space with 5 m sonar if omitted."),
+    start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) instead of the world's start or the map's home."),
     listen: str = typer.Option(LISTEN_DEFAULT, "--listen",
                                help="TCP address to serve (loopback by default; port 0 picks a free one)."),
     pty: bool = typer.Option(False, "--pty", help="Serve over a pseudo-terminal instead of TCP; prints its path."),
@@ -60,7 +61,11 @@ def emulate(
         if world is not None:
             from difnav_cli.sim.world import load_runnable_world
 
-            w = load_runnable_world(world)
+            w = load_runnable_world(world, start=start, need_goal=False)
+        elif start is not None:
+            from difnav_cli.errors import DifnavError
+
+            raise DifnavError("--start needs --world (free space has no frame to start in)", exit_code=2)
         if log_commands is not None:
             try:
                 log_fh = open(log_commands, "a", encoding="utf-8")

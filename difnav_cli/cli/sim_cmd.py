@@ -21,7 +21,9 @@ def register(app: typer.Typer) -> None:
 
 
 def sim(
-    world: Path = typer.Option(..., "--world", "-w", help="World file (worlds/*.yaml)."),
+    world: Path = typer.Option(..., "--world", "-w", help="World file (worlds/*.yaml, or an ARIA .map)."),
+    goal: Optional[str] = typer.Option(None, "--goal", "-g", help="Goal: a named goal of the world (any letter case) or X,Y (m); a .map world needs one."),
+    start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) instead of the world's start or the map's home."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sonar noise, dropouts and odometry drift."),
     fast: bool = typer.Option(False, "--fast", help="Run as fast as possible instead of in real time."),
@@ -39,7 +41,7 @@ def sim(
 ) -> None:
     """Simulate the robot in the --world file under a rule base and report the paper's indexes (Table 3).
 
-    Exit codes: 0 goal reached, 3 collision, 4 time limit, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/I-O.
+    Exit codes: 0 goal reached, 3 collision, 4 time limit, 7 left the map's bounds, 130 Ctrl-C, 143 SIGTERM, 1 invalid files or an unreachable goal, 2 usage/I-O.
     """
     from difnav_cli.config.rulebase import load_rulebase
     from difnav_cli.runlog import RunLogWriter
@@ -51,7 +53,7 @@ def sim(
         rules_path = rules or default_rules_path()
         plot = check_outputs(log, plot, world, rules_path)
         rb = load_rulebase(rules_path)
-        w = load_runnable_world(world, rb.robot.radius)
+        w = load_runnable_world(world, rb.robot.radius, goal=goal, start=start)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
                                        ("specular_deg", specular_deg)) if v is not None}
         if overrides:

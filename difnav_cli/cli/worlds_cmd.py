@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import List
+from typing import List, Optional
 
 import typer
 
@@ -18,8 +18,12 @@ from difnav_cli.errors import DifnavError
 ROBOT_RADIUS = 0.25  # m, SPEC §2 (RobotParams.radius default)
 
 
-def check(files: List[Path], radius: float = ROBOT_RADIUS) -> int:
-    """Validate ``files``; print diagnostics and each world's shortest path; return 0 / 1 / 2."""
+def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = None, start: str | None = None) -> int:
+    """Validate ``files``; print diagnostics, each world's shortest path and each named goal's (or only
+    ``goal``'s); ``start`` (X,Y,DEG) replaces the world's start; return 0 / 1 / 2."""
+    from dataclasses import replace
+
+    from difnav_cli.sim.goals import check_goals, parse_start
     from difnav_cli.sim.world import check_world, load_world
 
     io_error = False
@@ -27,6 +31,9 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS) -> int:
     for path in files:
         try:
             world = load_world(path)
+            if start is not None:
+                world = replace(world, start=parse_start(start), marks={**world.marks, "start": (0, 0)})
+            named = check_goals(world, radius, goal) if (goal is not None or world.goals) else []
         except DifnavError as exc:
             io_error = True
             msg = str(exc).removeprefix(f"{path}: ")
@@ -37,21 +44,78 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS) -> int:
                 typer.echo(d.format())
             n_err += len(exc.errors)
             continue
+        if goal is not None:  # only the goal asked for: the world's own goal is not checked
+            world = replace(world, goal=None)
         diags, length = check_world(world, radius)
         for d in world.warnings:
             typer.echo(d.format())
         for d in diags:
             typer.echo(d.format())
         n_err += sum(d.severity == "error" for d in diags)
-        if not diags:
-            h, w = world.grid.shape
-            typer.echo(f"{path}: ok: '{world.name}', {w} x {h} cells of {world.grid.resolution:g} m; "
-                       f"shortest path {length:.2f} m for a {radius:g} m radius")
+        if world.start is None:
+            typer.echo(Diagnostic(str(path), 0, 0, "warning", "W308",
+                                  "the map has no RobotHome or Dock: a run needs --start X,Y,DEG").format())
+        h, w = world.grid.shape
+        size = f"'{world.name}', {w} x {h} cells of {world.grid.resolution:g} m"
+        if not diags and length is not None:
+            typer.echo(f"{path}: ok: {size}; shortest path {length:.2f} m for a {radius:g} m radius")
+        elif not diags:
+            typer.echo(f"{path}: ok: {size}; start {'placed' if world.start is not None else 'none'}")
+        for label, p, gdiags, glen in named:
+            for d in gdiags:
+                typer.echo(d.format())
+            n_err += sum(d.severity == "error" for d in gdiags)
+            if not gdiags:
+                how = f"shortest path {glen:.2f} m" if glen is not None else "placed (no start to route from)"
+                typer.echo(f"{path}: goal '{label}' ({p[0]:g}, {p[1]:g}): ok: {how}")
     if n_err:
         typer.echo(f"{n_err} error{'s' * (n_err != 1)} in {len(files)} file{'s' * (len(files) != 1)}", err=True)
     if io_error:
         return 2
     return 1 if n_err else 0
+
+
+def show(path: Path) -> list[str]:
+    """The lines of ``worlds show``: size, grid, contents, start and goals of a world (YAML or .map)."""
+    import math
+
+    from difnav_cli.sim.world import load_world
+
+    world = load_world(path)
+    g = world.grid
+    h, w = g.shape
+    x0, x1, y0, y1 = g.extent
+    b = world.bounds or (x0, y0, x1, y1)
+    kind = f"ARIA map ({world.source.header})" if world.source is not None else "YAML world"
+    out = [f"{path}: '{world.name}', {kind}"]
+    if world.description:
+        out.append(f"  description: {' '.join(world.description.split())}")
+    out.append(f"  size: {b[2] - b[0]:.2f} x {b[3] - b[1]:.2f} m (x {b[0]:g} .. {b[2]:g}, y {b[1]:g} .. {b[3]:g})")
+    out.append(f"  grid: {w} x {h} = {w * h} cells of {g.resolution:g} m, {int(g.occ.sum())} occupied"
+               + ("" if world.blocked is g else f", {int(world.blocked.occ.sum())} blocked with the forbidden items"))
+    amap = world.source
+    if amap is not None:
+        out.append(f"  lines: {len(amap.lines)}, points: {len(amap.points)}, boxes: {len(amap.boxes)}")
+        out.append(f"  forbidden lines: {len(amap.forbidden_lines)}, forbidden areas: {len(amap.forbidden_areas)}")
+    else:
+        kinds = {k: sum(o.kind == k for o in world.obstacles) for k in ("rect", "segment", "circle")}
+        out.append("  obstacles: " + ", ".join(f"{n} {k}{'s' * (n != 1)}" for k, n in kinds.items()))
+    if world.start is not None:
+        s = world.start
+        origin = ""
+        if amap is not None and amap.home is not None:
+            origin = f" ({amap.home.kind}{' ' + repr(amap.home.name) if amap.home.name else ''})"
+        out.append(f"  start: ({s.x:g}, {s.y:g}), heading {math.degrees(s.theta):.1f} deg{origin}")
+    else:
+        out.append("  start: none (the map has no RobotHome or Dock: give --start X,Y,DEG)")
+    if world.goal is not None:
+        out.append(f"  goal: ({world.goal[0]:g}, {world.goal[1]:g})")
+    out.append(f"  named goals: {len(world.goals)}")
+    width = max((len(n) for n in world.goals), default=0) + 2
+    for name, (x, y) in world.goals.items():
+        out.append(f"    {repr(name):<{width}} ({x:g}, {y:g})")
+    out.append(f"  time limit: {world.time_limit:g} s")
+    return out
 
 
 def world_schema() -> dict:
@@ -96,6 +160,9 @@ def world_schema() -> dict:
                                                               "description": "deg, CCW from +x"}}},
             "goal": {"type": "object", "additionalProperties": False, "required": ["x", "y"],
                      "properties": point},
+            "goals": {"type": "object", "description": "named goals (--goal NAME, letter case ignored) besides 'goal'",
+                      "additionalProperties": {"type": "object", "additionalProperties": False,
+                                               "required": ["x", "y"], "properties": point}},
             "obstacles": {"type": "array", "items": obstacle},
             "map": {"type": "object", "additionalProperties": False, "required": ["origin", "cell", "rows"],
                     "properties": {
@@ -109,17 +176,31 @@ def world_schema() -> dict:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``difnav worlds check|schema`` to the root app."""
-    worlds = typer.Typer(help="Check simulation worlds (worlds/*.yaml) and print their JSON Schema.",
+    """Add ``difnav worlds check|show|schema`` to the root app."""
+    worlds = typer.Typer(help="Check and describe simulation worlds (worlds/*.yaml, ARIA .map files) and print the YAML JSON Schema.",
                          no_args_is_help=True)
 
     @worlds.command("check")
     def _check(
         files: List[Path] = typer.Argument(..., metavar="FILE", help="World files to check.", show_default=False),
         radius: float = typer.Option(ROBOT_RADIUS, "--radius", min=0.0, help="Robot radius (m) for clearance and paths."),
+        goal: Optional[str] = typer.Option(None, "--goal", help="Check only this goal: a name (any letter case) or X,Y (m)."),
+        start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) instead of the world's."),
     ) -> None:
-        """Validate worlds: schema (file:line:col), start/goal clearance, a collision-free path; print its length."""
-        raise typer.Exit(check(files, radius))
+        """Validate worlds (YAML or ARIA .map): schema (file:line:col), start/goal clearance, a collision-free path to the goal and to every named goal; print their lengths."""
+        raise typer.Exit(check(files, radius, goal, start))
+
+    @worlds.command("show")
+    def _show(
+        file: Path = typer.Argument(..., metavar="FILE", help="World file (YAML or ARIA .map).", show_default=False),
+    ) -> None:
+        """Describe a world: size in m, grid cells and resolution, lines, points, boxes, forbidden items, start and named goals."""
+        from difnav_cli.cli.common import cli_errors
+
+        with cli_errors():
+            lines = show(file)
+        for line in lines:
+            typer.echo(line)
 
     @worlds.command("schema")
     def _schema() -> None:

@@ -22,7 +22,9 @@ from difnav_cli.sim.kinematics import Odometry, RobotBody
 from difnav_cli.sim.sonar_model import SonarModel
 
 #: Outcomes of an episode and the CLI exit code of each.
-EXIT_CODES = {"goal": 0, "collision": 3, "timeout": 4, "interrupted": 130}
+#: ``left_map``: the robot's centre went beyond an ARIA map's bounds (unknown space, not an obstacle).
+#: Exit 6 is kept for the navigator's ``stuck``.
+EXIT_CODES = {"goal": 0, "collision": 3, "timeout": 4, "left_map": 7, "interrupted": 130}
 
 
 @dataclass
@@ -42,7 +44,7 @@ class Sample:
 
 @dataclass
 class EpisodeResult:
-    outcome: str  # goal | collision | timeout | interrupted
+    outcome: str  # goal | collision | timeout | left_map | interrupted
     indexes: Indexes
     samples: list[Sample] = field(default_factory=list)
 
@@ -80,7 +82,7 @@ class Simulation:
             from difnav_cli.config.rulebase import default_fusion_spec
             rulebase = replace(rulebase, fusion=default_fusion_spec(fusion))
         rng = np.random.default_rng(seed)
-        world.grid.clearance_map  # the distance transform is per-world setup, like the sonar's ray table
+        world.blocked.clearance_map  # the distance transform is per-world setup, like the sonar's ray table
         cycle = ControlCycle.from_rulebase(rulebase)
         sonar = SonarModel(world.grid, world.sonar, rng, sonar=rulebase.sonar, ideal=ideal_sonar)
         body = RobotBody(world.start, rulebase.robot)
@@ -98,7 +100,8 @@ class Simulation:
         pose = self.body.pose
         ranges = self.sonar.read_list(pose)  # plain floats: numpy scalars slow the cycle down
         rec = self.cycle.step(ranges, self.odometry.pose, self.world.goal)
-        clearance = self.world.grid.clearance(pose.x, pose.y) - self.radius
+        # The body may not cross what is blocked (walls, and a map's forbidden lines and areas).
+        clearance = self.world.blocked.clearance(pose.x, pose.y) - self.radius
         self.min_clearance = min(self.min_clearance, clearance)
         sample = Sample(self.t, pose, ranges, clearance, rec)
         self.acc.add(self.t, pose.x, pose.y, pose.theta, ranges, clearance)
@@ -106,6 +109,9 @@ class Simulation:
             self.samples.append(sample)
         if rec.goal_reached:
             self.outcome = "goal"
+            return sample
+        if self.world.bounds is not None and not self.world.inside_bounds(pose.x, pose.y):
+            self.outcome = "left_map"
             return sample
         if clearance < 0.0:
             self.outcome = "collision"

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from difnav_cli.config.diagnostics import ConfigError, Diagnostic
-from difnav_cli.config.reader import Reader
+from difnav_cli.config.reader import Reader, child as child_node
 from difnav_cli.config.yamlnodes import load_yaml_text, node_position
 from difnav_cli.geometry import Pose
 from difnav_cli.sim.grid import OccupancyGrid, rasterise
@@ -49,8 +49,8 @@ DEFAULT_THICKNESS = 0.1
 #: Margin (m) added around everything when ``bounds`` is not given.
 MARGIN = 0.5
 
-_TOP = ("name", "description", "resolution", "time_limit", "bounds", "start", "goal", "obstacles", "map",
-        "sonar", "odometry")
+_TOP = ("name", "description", "resolution", "time_limit", "bounds", "start", "goal", "goals", "obstacles",
+        "map", "sonar", "odometry")
 _SHAPES = ("rect", "segment", "circle")
 
 
@@ -65,13 +65,21 @@ class Obstacle:
 
 @dataclass(frozen=True)
 class World:
-    """A loaded world. start: Pose (m, rad); goal: (x, y) m; time_limit: s."""
+    """A loaded world. start: Pose (m, rad); goal: (x, y) m; time_limit: s.
+
+    ``grid`` is what the sonar sees; ``blocked`` what the robot may not cross (``grid`` plus an ARIA
+    map's forbidden lines and areas; the same object when nothing is forbidden): collisions, placement
+    and path checks use it. ``goals``: named goals (m), names as written (``goal_named`` looks them up
+    case-insensitively). ``bounds`` (x0, y0, x1, y1, m): an ARIA map's own bounds, beyond which is
+    unknown (a robot there has left the map); None for a YAML world. A .map world has no ``goal``
+    until a run names one (and no ``start`` if the map has no home): see ``sim/goals.py``.
+    """
 
     name: str
     description: str
     grid: OccupancyGrid
-    start: Pose
-    goal: tuple[float, float]
+    start: Pose | None
+    goal: tuple[float, float] | None
     time_limit: float
     sonar: SonarNoise
     odometry: OdometryNoise
@@ -81,10 +89,37 @@ class World:
     marks: dict = field(default_factory=dict, compare=False, repr=False)
     #: Warnings found while loading (a valid world may have some, e.g. W204); ``worlds check`` prints them.
     warnings: tuple[Diagnostic, ...] = field(default=(), compare=False, repr=False)
+    goals: dict = field(default_factory=dict, compare=False)
+    blocked: OccupancyGrid | None = field(default=None, compare=False, repr=False)
+    bounds: tuple[float, float, float, float] | None = None
+    #: The parsed AriaMap of a .map world (``worlds show``), else None.
+    source: object = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        if self.blocked is None:
+            object.__setattr__(self, "blocked", self.grid)
+
+    def inside_bounds(self, x: float, y: float) -> bool:
+        """False if (x, y) m lies beyond the map's bounds (always True without bounds)."""
+        b = self.bounds
+        return b is None or (b[0] <= x <= b[2] and b[1] <= y <= b[3])
+
+    def goal_named(self, name: str) -> tuple[str, tuple[float, float]] | None:
+        """(name as written, (x, y) m) of the goal called ``name`` in any letter case, or None."""
+        key = name.strip().casefold()
+        for n, p in self.goals.items():
+            if n.casefold() == key:
+                return n, p
+        return None
 
 
 def load_world(path: str | os.PathLike) -> World:
-    """Load and validate a world file; raises ConfigError (all diagnostics) or DifnavError (I/O)."""
+    """Load and validate a world file (YAML, or an ARIA map by its ``.map`` suffix); raises
+    ConfigError (all diagnostics) or DifnavError (I/O)."""
+    if str(path).lower().endswith(".map"):
+        from difnav_cli.maps.world import load_map_world
+
+        return load_map_world(path)
     return _build(Reader.from_file(path), str(path))
 
 
@@ -120,6 +155,23 @@ def _build(r: Reader, path: str) -> World:
         time_limit = r.number(top.get("time_limit"), "time_limit", gt=0.0) or DEFAULT_TIME_LIMIT
     start = _point(r, top.get("start"), "start", ("x", "y", "heading_deg"))
     goal = _point(r, top.get("goal"), "goal", ("x", "y"))
+    goals: dict[str, tuple[float, float]] = {}
+    marks = {}
+    if "goals" in top:
+        view = r.mapping(top.get("goals"), "goals", extra=True)
+        seen: dict[str, str] = {}
+        for gname, knode, vnode in (view.items() if view is not None else ()):
+            gname = str(gname)
+            if gname.casefold() in seen or not gname.strip() or "," in gname:
+                why = (f"names the same goal as '{seen[gname.casefold()]}' (names ignore letter case)"
+                       if gname.casefold() in seen else "is not a usable name (empty, or with a comma: --goal X,Y is a point)")
+                r.error(knode, "E201", f"'goals': the name '{gname}' {why}")
+                continue
+            seen[gname.casefold()] = gname
+            p = _point(r, vnode, f"goals.{gname}", ("x", "y"))
+            if p is not None:
+                goals[gname] = (p[0], p[1])
+                marks["goal:" + gname] = node_position(vnode)
 
     rects: list[tuple[float, float, float, float]] = []
     segments: list[tuple[float, float, float, float, float]] = []
@@ -184,8 +236,8 @@ def _build(r: Reader, path: str) -> World:
     odometry = r.read_params(top.get("odometry"), OdometryNoise, "odometry") if "odometry" in top else OdometryNoise()
 
     if bounds is None and start is not None and goal is not None:
-        xs = [start[0], goal[0]]
-        ys = [start[1], goal[1]]
+        xs = [start[0], goal[0]] + [p[0] for p in goals.values()]
+        ys = [start[1], goal[1]] + [p[1] for p in goals.values()]
         for (x0, y0, x1, y1) in rects + cells:
             xs += [x0, x1]
             ys += [y0, y1]
@@ -201,7 +253,6 @@ def _build(r: Reader, path: str) -> World:
         if cells_n > 4_000_000:
             r.error(top.get("bounds") or top.get("resolution") or r.root, "E201",
                     f"the grid would have {cells_n:.0f} cells (at most 4000000): use a coarser resolution")
-    marks = {}
     for key in ("start", "goal"):
         if key in top:
             marks[key] = node_position(top.get(key))
@@ -209,13 +260,16 @@ def _build(r: Reader, path: str) -> World:
         _inside(r, top.get("start"), "start", start, bounds)
     if goal is not None and bounds is not None:
         _inside(r, top.get("goal"), "goal", goal, bounds)
+    if bounds is not None:
+        for gname, p in goals.items():
+            _inside(r, child_node(top.get("goals"), gname), f"goals.{gname}", p, bounds)
     r.raise_if_errors()
     assert start is not None and goal is not None and bounds is not None
     grid = rasterise(res, bounds, rects=rects, segments=segments, circles=circles, cells=cells)
     return World(name=name, description=description, grid=grid,
                  start=Pose(start[0], start[1], math.radians(start[2])), goal=(goal[0], goal[1]),
                  time_limit=time_limit, sonar=sonar, odometry=odometry, path=path,
-                 obstacles=tuple(obstacles), marks=marks, warnings=tuple(r.sorted_diagnostics()))
+                 obstacles=tuple(obstacles), marks=marks, warnings=tuple(r.sorted_diagnostics()), goals=goals)
 
 
 def _inside(r: Reader, node, where: str, p, bounds) -> None:
@@ -275,37 +329,78 @@ def _block_indent(node) -> int:
     return len(line) - len(line.lstrip(" "))
 
 
+def placement_problem(world: World, x: float, y: float, radius: float = 0.25) -> str | None:
+    """Why a robot of ``radius`` (m) cannot stand at (x, y) m, or None: beyond the map's bounds,
+    inside an obstacle, on a forbidden line or in a forbidden area, or closer to one than ``radius``."""
+    if not world.inside_bounds(x, y):
+        return "lies beyond the map's bounds"
+    g, b = world.grid, world.blocked
+    if g.occupied(x, y):
+        return "lies inside an obstacle"
+    if b.occupied(x, y):
+        return "lies in a forbidden area (or on a forbidden line)"
+    c = b.clearance(x, y)
+    if c < radius:
+        what = "an obstacle" if g.clearance(x, y) < radius or b is g else "a forbidden line or area"
+        return f"is {c:.3f} m from {what}, closer than the robot radius {radius:g} m"
+    return None
+
+
 def check_placement(world: World, radius: float = 0.25) -> list[Diagnostic]:
-    """E202 diagnostics: start or goal inside an obstacle or closer to one than ``radius`` (m).
+    """E202 diagnostics: start or goal inside an obstacle (or a forbidden area) or closer to one than
+    ``radius`` (m). A world without a goal (a .map world before a run names one) checks its start only.
 
     A run from such a start collides before its first step; ``sim``, ``compare`` and ``emulate``
     refuse it as an invalid world, like ``worlds check``.
     """
     diags: list[Diagnostic] = []
-    g = world.grid
-    for key, (x, y) in (("start", (world.start.x, world.start.y)), ("goal", world.goal)):
-        line, col = world.marks.get(key, (0, 0))
-        if g.occupied(x, y):
-            diags.append(Diagnostic(world.path, line, col, "error", "E202",
-                                    f"'{key}': ({x:g}, {y:g}) lies inside an obstacle"))
+    for key, p in (("start", None if world.start is None else (world.start.x, world.start.y)), ("goal", world.goal)):
+        if p is None:
             continue
-        c = g.clearance(x, y)
-        if c < radius:
-            diags.append(Diagnostic(world.path, line, col, "error", "E202",
-                                    f"'{key}': ({x:g}, {y:g}) is {c:.3f} m from an obstacle, closer than the "
-                                    f"robot radius {radius:g} m"))
+        why = placement_problem(world, p[0], p[1], radius)
+        if why is not None:
+            line, col = world.marks.get(key, (0, 0))
+            diags.append(Diagnostic(world.path, line, col, "error", "E202", f"'{key}': ({p[0]:g}, {p[1]:g}) {why}"))
     return diags
 
 
-def load_runnable_world(path: str | os.PathLike, radius: float = 0.25) -> World:
+def navigable(world: World) -> OccupancyGrid:
+    """``blocked`` plus every cell beyond the map's bounds (unknown is not free): the grid a route
+    may use. ``blocked`` itself when the world has no bounds; cached on the grid."""
+    b = world.blocked
+    if world.bounds is None:
+        return b
+    key = ("navigable", world.bounds)
+    if key not in b._cache:
+        import numpy as np
+
+        h, w = b.shape
+        xs = b.origin[0] + (np.arange(w) + 0.5) * b.resolution
+        ys = b.origin[1] + (np.arange(h) + 0.5) * b.resolution
+        x0, y0, x1, y1 = world.bounds
+        outside = ((xs < x0) | (xs > x1))[None, :] | ((ys < y0) | (ys > y1))[:, None]
+        b._cache[key] = OccupancyGrid(b.resolution, b.origin, b.occ | outside)
+    return b._cache[key]
+
+
+def load_runnable_world(path: str | os.PathLike, radius: float = 0.25, *, goal: str | None = None,
+                        start: str | None = None, need_goal: bool = True) -> World:
     """``load_world`` plus ``check_placement``: a world a run can start in (ConfigError otherwise).
 
-    No path search: a world without a way to the goal (a trap) is a legitimate experiment.
+    ``goal`` (a name or "X,Y") and ``start`` ("X,Y,DEG") override the file's (sim/goals.py); a goal so
+    chosen, and every goal of a .map world, must be reachable from the start (DifnavError otherwise).
+    Otherwise no path search: a world without a way to the goal (a trap) is a legitimate experiment.
+    ``need_goal`` False (the emulator): a .map world without a goal is fine.
     """
+    from difnav_cli.sim.goals import apply_overrides, require_reachable
+
     world = load_world(path)
+    world = apply_overrides(world, goal, start, radius, need_goal=need_goal)
     diags = check_placement(world, radius)
     if diags:
         raise ConfigError(diags)
+    if world.goal is not None and (goal is not None or world.bounds is not None):
+        require_reachable(world, radius, goal or "goal")
     return world
 
 
@@ -313,15 +408,14 @@ def check_world(world: World, radius: float = 0.25) -> tuple[list[Diagnostic], f
     """Semantic checks of ``worlds check``: (diagnostics, shortest path length m or None).
 
     E202 start/goal inside an obstacle or closer to one than ``radius`` (m); E203 no collision-free
-    path for a disc of that radius.
+    path for a disc of that radius (on ``navigable``: forbidden lines and the map's bounds count).
     """
     from difnav_cli.sim.paths import shortest_path_length
 
     diags = check_placement(world, radius)
-    if diags:
+    if diags or world.goal is None or world.start is None:
         return diags, None
-    g = world.grid
-    length = shortest_path_length(g, (world.start.x, world.start.y), world.goal, radius)
+    length = shortest_path_length(navigable(world), (world.start.x, world.start.y), world.goal, radius)
     if length is None:
         line, col = world.marks.get("goal", (0, 0))
         diags.append(Diagnostic(world.path, line, col, "error", "E203",

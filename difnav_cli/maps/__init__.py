@@ -1,0 +1,1 @@
+"""ARIA map files and their conversion to simulation worlds."""
