@@ -1,0 +1,94 @@
+"""Cost of one learned-grid update (difnav_cli/navigator/occupancy.py) on the office's own sonar rings.
+
+The (pose, ranges) of every step of a few worlds/office.yaml episodes (rules/paper.yaml, default noise)
+are recorded first, then replayed into a LearnedGrid built on the office's grid, so the figure is the
+update alone. Target (issue 10): the loop with the navigator >= 5,000 steps/s, i.e. ~200 us a step of
+which ~76 us is the loop itself: an update must cost <= ~50 us on average (per control cycle, so an
+update every other cycle, ``period: 0.2``, halves its share). Also prints the cost of blocked() (a
+replan's read of the grid) and the table build.
+
+    python benchmarks/bench_occupancy.py [--seeds N] [--cell-size 0.1] [--max-range 3.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from difnav_cli.config.rulebase import load_rulebase  # noqa: E402
+from difnav_cli.navigator import occupancy  # noqa: E402
+from difnav_cli.navigator.occupancy import LearnedGrid, OccupancyParams  # noqa: E402
+from difnav_cli.sim.runner import Simulation  # noqa: E402
+from difnav_cli.sim.world import load_world  # noqa: E402
+
+
+def record(world, rb, seeds: int):
+    """(t, pose, ranges) of every step of ``seeds`` office episodes."""
+    out = []
+    for seed in range(seeds):
+        sim = Simulation.create(world, rb, seed=seed, keep_samples=False)
+        while not sim.done:
+            s = sim.step()
+            out.append((s.t, s.pose, s.ranges))
+    return out
+
+
+def replay(grid: LearnedGrid, steps, repeats: int = 3) -> float:
+    """Best of ``repeats``: mean wall time (s) per update call over the recorded steps."""
+    best = float("inf")
+    for _ in range(repeats):
+        grid.reset()
+        upd = grid.update
+        t0 = time.perf_counter()
+        for t, pose, ranges in steps:
+            upd(pose, ranges, t)
+        best = min(best, (time.perf_counter() - t0) / len(steps))
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--cell-size", type=float, default=OccupancyParams.cell_size)
+    ap.add_argument("--max-range", type=float, default=OccupancyParams.max_range)
+    args = ap.parse_args()
+    world = load_world(ROOT / "worlds" / "office.yaml")
+    rb = load_rulebase(ROOT / "rules" / "paper.yaml")
+    steps = record(world, rb, args.seeds)
+    g = world.grid
+    params = OccupancyParams(cell_size=args.cell_size, max_range=args.max_range)
+    t0 = time.perf_counter()
+    grid = LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)
+    build = time.perf_counter() - t0
+    occupancy._cone_tables.cache_clear()
+    t0 = time.perf_counter()
+    LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)
+    build_cold = time.perf_counter() - t0
+    every = replay(grid, steps)
+    half = replay(LearnedGrid(g.shape, g.resolution, g.origin, replace(params, period=0.2), g.occ), steps)
+    grid.reset()
+    for t, pose, ranges in steps[: len(steps) // 3]:
+        grid.update(pose, ranges, t)
+    reads = []
+    for _ in range(50):
+        t0 = time.perf_counter()
+        grid.blocked()
+        reads.append(time.perf_counter() - t0)
+    print(f"bench_occupancy: worlds/office.yaml, {args.seeds} episodes, {len(steps)} rings; map "
+          f"{g.shape[1]} x {g.shape[0]} cells of {g.resolution:g} m, learned cells {grid.cell:g} m "
+          f"({grid._nx} x {grid._ny}), max_range {params.max_range:g} m")
+    print(f"  update, every cycle       {every * 1e6:8.1f} us   (target <= 50: {every * 1e6 / 50:.2f} x)")
+    print(f"  update, period 0.2 s      {half * 1e6:8.1f} us per cycle on average")
+    print(f"  blocked() (map grid)      {statistics.median(reads) * 1e6:8.1f} us (median)")
+    print(f"  construction              {build * 1e3:8.1f} ms (tables cached), {build_cold * 1e3:.1f} ms cold")
+
+
+if __name__ == "__main__":
+    main()
