@@ -104,5 +104,11 @@ def emulate(
         core = server.core
         typer.echo(f"difnav emulate: stopped; {len(core.commands)} commands received, {core.sips_sent} SIPs sent, "
                    f"{core.decoder.stats.bad_checksums} bad checksums ignored")
+        iv = sorted(server.sip_intervals())
+        if iv:
+            def q(p: float) -> float:
+                return 1000.0 * iv[min(len(iv) - 1, int(round(p * (len(iv) - 1))))]
+            typer.echo(f"difnav emulate: SIP interval p50 {q(0.5):.1f} ms, p95 {q(0.95):.1f} ms, "
+                       f"min {1000 * iv[0]:.1f} ms, max {1000 * iv[-1]:.1f} ms ({len(iv)} intervals)")
         if log_fh is not None:
             log_fh.close()

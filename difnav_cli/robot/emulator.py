@@ -8,8 +8,10 @@ Three layers, each usable on its own:
 - ``EmulatorCore``: the robot's protocol state machine, transport-free: ``receive(bytes, now)`` returns
   the reply bytes, ``tick(now)`` returns a SIP when one is due. It answers the SYNC0-2 handshake, ignores
   packets with bad checksums, keeps the motors disabled until ENABLE 1, sends a SIP every 100 ms after
-  OPEN, honours PULSE, VEL, RVEL, VEL2, STOP, ESTOP, SETO, SONAR, CONFIG and CLOSE, stops the drives
-  when its 2 s watchdog expires, and logs every command it receives.
+  OPEN, runs the firmware's motion controller (``motion.py``: VEL, RVEL, ROTATE, VEL2, MOVE, HEAD,
+  DHEAD, STOP, ESTOP under the SETV, SETA, SETRV, SETRA limits), honours SETO, SONAR, CONFIG and
+  CLOSE, acknowledges the commands it has no hardware for (``NO_OPS``), stops the drives when its 2 s
+  watchdog expires, and logs every command it receives (an unknown one also as an event, once).
 - ``EmulatorServer``: runs a core in real time on a background thread over loopback TCP or a pty, with
   fault injection for tests (go silent, inject raw bytes, drop the link).
 """
@@ -24,13 +26,41 @@ import socket
 import threading
 import time
 import tty
+from collections import deque
 from dataclasses import dataclass
 from typing import Callable, Protocol, Sequence, TextIO
 
 from difnav_cli.geometry import Pose, wrap_angle
 from difnav_cli.robot import p2os
+from difnav_cli.robot.motion import POSITION, Drive, DriveLimits
 
 N_SONARS = 16
+
+#: Commands a Pioneer 2-DX accepts that have nothing to act on here, with why: acknowledged (logged
+#: once as an event), never mistaken for unknown ones. ARIA sends several of these by default.
+NO_OPS: dict[int, str] = {
+    p2os.POLLING: "sonar polling sequence: every sonar is read each SIP",
+    p2os.SAY: "no beeper",
+    17: "JOYINFO: no joystick",
+    p2os.ENCODER: "ENCODER packets are not emulated",
+    20: "SETRVDIR: per-direction rotation limits are not emulated",
+    30: "DIGOUT: no digital outputs",
+    40: "IOREQUEST: IO packets are not emulated",
+    44: "BUMPSTALL: no bumpers",
+    p2os.HOSTBAUD: "HOSTBAUD: the line rate is the transport's",
+    58: "GYRO: no gyro",
+    62: "BATTERYINFO: battery packets are not emulated (the SIP carries 12.5 V)",
+    92: "SOUNDTOG: no sound hardware",
+    p2os.SIM_SET_POSE: "SIM_SET_POSE: moving the simulated robot is not emulated",
+    p2os.SIM_RESET: "SIM_RESET: not emulated",
+}
+
+#: Most SIP periods of motion made up at once after the emulator was held up (a stopped process).
+MAX_CATCH_UP = 20
+
+#: Names of the commands the codec has no name for (for logs).
+_EXTRA_NAMES = {17: "JOYINFO", 20: "SETRVDIR", 30: "DIGOUT", 40: "IOREQUEST", 44: "BUMPSTALL", 58: "GYRO",
+                62: "BATTERYINFO", 92: "SOUNDTOG"}
 
 
 class Body(Protocol):
@@ -121,7 +151,14 @@ class EmulatorCore:
         watchdog: float = 2.0,
         log_file: TextIO | None = None,
         faults: Faults = Faults(),
+        limits: DriveLimits = DriveLimits(),
+        ramp_velocity: bool = False,
+        substeps: int = 10,
     ):
+        """``limits``: the drive's defaults and hard limits (reported by CONFIG). ``ramp_velocity``:
+        VEL and RVEL reach their speed at the acceleration limits as the firmware does (False: they
+        go to the body unchanged and its own dynamics shape them, until a client sends SETA or
+        SETRA). ``substeps``: steps of the body per SIP period while a profile is running."""
         if not 0 <= sonar_per_sip <= N_SONARS:
             raise ValueError(f"expected sonar_per_sip in 0..{N_SONARS}, but got {sonar_per_sip}")
         self.body = body
@@ -139,6 +176,10 @@ class EmulatorCore:
         self.drop_requested = False  # set by Faults.drop_after; the server breaks the link
         self._open_t = 0.0
         self.sips_sent = 0
+        self.limits = limits
+        self.drive = Drive(limits, ramp_velocity=ramp_velocity)
+        self.substeps = max(1, int(substeps))
+        self._noted: set[int] = set()   # command numbers already reported as no-op or unknown
         self._reset_link()
         self._origin = body.pose
         self._sonar_cursor = 0
@@ -149,12 +190,32 @@ class EmulatorCore:
         self.is_open = False
         self.motors_enabled = False
         self.sonar_on = True
-        self.v_cmd = 0.0             # m/s
-        self.w_cmd = 0.0             # rad/s
+        self.drive.halt()
+        self.drive.reset()           # a new session starts from the CONFIG defaults
         self.close_requested = False  # the TCP server closes the connection on CLOSE
         self._next_sip = 0.0
         self._last_rx = 0.0
         self._watchdog_tripped = False
+
+    @property
+    def v_cmd(self) -> float:
+        """Translational speed the drive is heading for (m/s): the VEL target, or a profile's speed."""
+        return self.drive.setpoint[0]
+
+    @property
+    def w_cmd(self) -> float:
+        """Rotational speed the drive is heading for (rad/s)."""
+        return self.drive.setpoint[1]
+
+    @property
+    def move_done(self) -> bool:
+        """No MOVE in progress."""
+        return self.drive.trans.done
+
+    @property
+    def heading_done(self) -> bool:
+        """No HEAD or DHEAD in progress."""
+        return self.drive.rot.done
 
     def disconnect(self, now: float) -> None:
         """The transport lost its client: stop the drives and wait for a new handshake."""
@@ -178,7 +239,7 @@ class EmulatorCore:
             self.log_file.flush()
 
     def _log(self, now: float, cmd: int, arg) -> None:
-        name = p2os.COMMAND_NAMES.get(cmd, f"CMD{cmd}")
+        name = p2os.COMMAND_NAMES.get(cmd) or _EXTRA_NAMES.get(cmd, f"CMD{cmd}")
         if not self.is_open and cmd in (0, 1, 2) and self.sync_state < 3:
             name = f"SYNC{cmd}"
         self.commands.append(CommandRecord(now, cmd, name, arg))
@@ -213,37 +274,68 @@ class EmulatorCore:
             self._come_to_rest()
             self.close_requested = True
             return b""
+        drive = self.drive
+        num = arg if isinstance(arg, int) else None
+        enabled = self.motors_enabled
         if cmd == p2os.ENABLE:
             self.motors_enabled = bool(arg)
             if not self.motors_enabled:
-                self.v_cmd = self.w_cmd = 0.0
-        elif cmd in (p2os.STOP, p2os.ESTOP):
-            self.v_cmd = self.w_cmd = 0.0
-        elif cmd == p2os.VEL and isinstance(arg, int):
-            if self.motors_enabled:
-                self.v_cmd = arg * 1e-3
-        elif cmd == p2os.RVEL and isinstance(arg, int):
-            if self.motors_enabled:
-                self.w_cmd = math.radians(arg)
-        elif cmd == p2os.VEL2 and isinstance(arg, int):
-            if self.motors_enabled:
-                raw = arg & 0xFFFF
+                drive.halt()
+        elif cmd == p2os.STOP:
+            drive.stop()
+        elif cmd == p2os.ESTOP:
+            drive.halt()
+        elif cmd == p2os.VEL and num is not None:
+            if enabled:
+                drive.vel(num * 1e-3)
+        elif cmd in (p2os.RVEL, p2os.ROTATE) and num is not None:
+            if enabled:  # ROTATE is RVEL's older twin (ArCommands.h, AMRISim)
+                drive.rvel(math.radians(num))
+        elif cmd == p2os.VEL2 and num is not None:
+            if enabled:
+                raw = num & 0xFFFF
                 left = (raw >> 8) - 256 * ((raw >> 8) > 127)
                 right = (raw & 0xFF) - 256 * ((raw & 0xFF) > 127)
                 vl, vr = 20.0 * left, 20.0 * right  # mm/s
-                self.v_cmd = (vl + vr) / 2.0 * 1e-3
-                self.w_cmd = (vr - vl) / 2.0 * self.factors.diff_conv
+                drive.vel((vl + vr) / 2.0 * 1e-3)
+                drive.rvel((vr - vl) / 2.0 * self.factors.diff_conv)
+        elif cmd == p2os.MOVE and num is not None:
+            if enabled:
+                drive.move(num * 1e-3)
+        elif cmd == p2os.HEAD and num is not None:
+            if enabled:  # absolute, in the odometry frame; the short way round
+                drive.turn(wrap_angle(math.radians(num) - self.odometry().theta))
+        elif cmd == p2os.DHEAD and num is not None:
+            if enabled:  # relative to the heading now, the full angle (AMRISim's DHEAD)
+                drive.turn(math.radians(num))
+        elif cmd == p2os.SETV and num is not None:
+            drive.set_trans_vel_max(num)
+        elif cmd == p2os.SETRV and num is not None:
+            drive.set_rot_vel_max(num)
+        elif cmd == p2os.SETA and num is not None:
+            drive.set_trans_accel(num)
+        elif cmd == p2os.SETRA and num is not None:
+            drive.set_rot_accel(num)
         elif cmd == p2os.SETO:
             self._origin = self.body.pose
         elif cmd == p2os.SONAR and isinstance(arg, int):
             self.sonar_on = bool(arg)
         elif cmd == p2os.CONFIG:
             return p2os.encode_config(self.config())
-        # PULSE, OPEN while open, SAY, ...: nothing beyond feeding the watchdog.
+        elif cmd in NO_OPS:
+            self._note_once(now, cmd, f"acknowledged {NO_OPS[cmd]}")
+        elif cmd not in (p2os.PULSE, p2os.OPEN):
+            self._note_once(now, cmd, f"unknown command {cmd} (argument {arg!r}) ignored")
+        # Every command, PULSE included, feeds the watchdog.
         if self._watchdog_tripped:
             self._watchdog_tripped = False
             self._event(now, "watchdog cleared")
         return b""
+
+    def _note_once(self, now: float, cmd: int, text: str) -> None:
+        if cmd not in self._noted:
+            self._noted.add(cmd)
+            self._event(now, text)
 
     def _handle_sync(self, cmd: int, arg, now: float) -> bytes:
         if cmd == p2os.SYNC0:
@@ -258,7 +350,7 @@ class EmulatorCore:
         if cmd == p2os.OPEN and self.sync_state == 3:
             self.is_open = True
             self.motors_enabled = False
-            self.v_cmd = self.w_cmd = 0.0
+            self.drive.halt()
             self._next_sip = now + self.period
             self._open_t = now
             self._event(now, "opened")
@@ -278,14 +370,22 @@ class EmulatorCore:
             return b""
         if self.watchdog > 0 and now - self._last_rx > self.watchdog and not self._watchdog_tripped:
             self._watchdog_tripped = True
-            self.v_cmd = self.w_cmd = 0.0
+            self.drive.stop()
             self._event(now, "watchdog expired: drives stopped")
-        v, w = (self.v_cmd, self.w_cmd) if self.motors_enabled else (0.0, 0.0)
-        self.body.step(v, w, self.period)
-        # Fixed-rate schedule; if we fell far behind (a paused process), resynchronise.
+        v, w = self._step_body()
+        # A fixed grid of deadlines (open time + k periods): a late SIP does not shift the next one.
+        # Deadlines missed altogether (a stalled process) still move the body, so the robot's
+        # motion keeps to the clock, but only one SIP goes out; past MAX_CATCH_UP periods the
+        # body waits (as if the firmware had paused too), and the grid keeps its phase.
         self._next_sip += self.period
-        if now - self._next_sip > self.period:
-            self._next_sip = now + self.period
+        missed = 0
+        while now >= self._next_sip - 1e-6:
+            if missed < MAX_CATCH_UP:
+                v, w = self._step_body()
+            missed += 1
+            self._next_sip += self.period
+        if missed:
+            self._event(now, f"{missed} SIP deadline(s) missed: the next SIP carries their motion")
         f = self.faults
         since = now - self._open_t
         if f.drop_after is not None and since >= f.drop_after and not self.drop_requested:
@@ -305,6 +405,30 @@ class EmulatorCore:
             return GARBAGE + bytes(broken) + sip
         return sip
 
+    def _step_body(self) -> tuple[float, float]:
+        """Move the body through one SIP period; return the (v, w) it was last commanded."""
+        drive, body = self.drive, self.body
+        if not self.motors_enabled:
+            body.step(0.0, 0.0, self.period)
+            return 0.0, 0.0
+        if drive.passthrough:
+            v, w = drive.setpoint
+            body.step(v, w, self.period)
+            return v, w
+        h = self.period / self.substeps
+        v = w = 0.0
+        for _ in range(self.substeps):
+            v = drive.trans.command(h)
+            w = drive.rot.command(h)
+            p0 = body.pose
+            p1 = body.step(v, w, h)
+            # Progress as the encoders see it: the chord along the mean heading (signed), the turn.
+            dth = wrap_angle(p1.theta - p0.theta)
+            mid = p0.theta + 0.5 * dth
+            drive.trans.advance((p1.x - p0.x) * math.cos(mid) + (p1.y - p0.y) * math.sin(mid))
+            drive.rot.advance(dth)
+        return v, w
+
     def odometry(self) -> Pose:
         """Body pose relative to the last SETO origin (m, rad)."""
         o, p = self._origin, self.body.pose
@@ -320,6 +444,11 @@ class EmulatorCore:
         half_diff = w / f.diff_conv                      # (V_R - V_L) / 2, mm/s
         th = int(round(odo.theta / f.angle_conv))
         th = (th + 2048) % 4096 - 2048
+        control = th
+        if self.drive.rot.mode == POSITION:
+            # The heading servo's setpoint: where the HEAD or DHEAD will end.
+            control = int(round((odo.theta + self.drive.rot.remaining) / f.angle_conv))
+            control = (control + 2048) % 4096 - 2048
         sonars: tuple[tuple[int, int], ...] = ()
         if self.sonar_on and self.sonar_per_sip:
             ranges = self.body.read_sonar()
@@ -336,28 +465,33 @@ class EmulatorCore:
             rvel=int(round((v + half_diff) / f.vel_conv)),
             battery=125,
             stall_bump=0x0101 if self.body.stalled else 0,
-            control=th,
+            control=control,
             flags=(1 if self.motors_enabled else 0) | (0x02 if self.sonar_on else 0),
             compass=0,
             sonars=sonars,
         )
 
     def config(self) -> p2os.RobotConfig:
+        """The CONFIG packet: hard limits, and the drive settings now in force (SETV, SETA, ...)."""
+        lim = self.limits
+        now = self.drive.current_limits()
         return p2os.RobotConfig(
             robot_class=self.ident.robot_class, subclass=self.ident.subclass, serial="EMU-0001",
-            name=self.ident.name, rotvel_top=300, transvel_top=1200, rotaccel_top=300,
-            transaccel_top=1000, pwm_max=1000, sip_cycle=int(round(self.period * 1000)), host_baud=0,
+            name=self.ident.name, rotvel_top=lim.rot_vel_top, transvel_top=lim.trans_vel_top,
+            rotaccel_top=lim.rot_accel_top, transaccel_top=lim.trans_accel_top, pwm_max=1000,
+            sip_cycle=int(round(self.period * 1000)), host_baud=0,
             aux_baud=0, gripper=0, front_sonar=1, rear_sonar=1, low_battery=110, rev_count=16384,
             watchdog=int(round(self.watchdog * 1000)),
             extra={"normal_mpacs": 0, "stall_val": 255, "stall_count": 10, "joy_vel": 300,
-                   "joy_rotvel": 50, "rotvel_max": 100, "transvel_max": 400, "rot_accel": 100,
-                   "rot_decel": 100, "rot_kp": 40, "rot_kv": 20, "rot_ki": 0, "trans_accel": 300,
-                   "trans_decel": 300})
+                   "joy_rotvel": 50, "rotvel_max": now["rotvel_max"], "transvel_max": now["transvel_max"],
+                   "rot_accel": now["rot_accel"], "rot_decel": now["rot_decel"], "rot_kp": 40, "rot_kv": 20,
+                   "rot_ki": 0, "trans_accel": now["trans_accel"], "trans_decel": now["trans_decel"]})
 
     def last_motion(self) -> CommandRecord | None:
-        """The last VEL, RVEL, VEL2, STOP or ESTOP received (for tests and shutdown checks)."""
+        """The last motion command received (VEL, RVEL, ROTATE, VEL2, MOVE, HEAD, DHEAD, STOP, ESTOP)."""
         for rec in reversed(self.commands):
-            if rec.cmd in (p2os.VEL, p2os.RVEL, p2os.VEL2, p2os.STOP, p2os.ESTOP):
+            if rec.cmd in (p2os.VEL, p2os.RVEL, p2os.VEL2, p2os.STOP, p2os.ESTOP, p2os.ROTATE, p2os.MOVE,
+                           p2os.HEAD, p2os.DHEAD):
                 return rec
         return None
 
@@ -390,6 +524,8 @@ class EmulatorServer:
         self._thread: threading.Thread | None = None
         self._running = False
         self._wake_r, self._wake_w = os.pipe()
+        #: When each of the last hour's SIPs was written (s, this server's clock): for ``sip_intervals``.
+        self.sip_times: deque[float] = deque(maxlen=36000)
         self._listen: socket.socket | None = None
         self._conn: socket.socket | None = None
         self._master: int | None = None
@@ -433,6 +569,11 @@ class EmulatorServer:
         with self._lock:
             self._drop = True
         self._wake()
+
+    def sip_intervals(self) -> list[float]:
+        """Seconds between consecutive SIPs written (within one session; gaps over 1 s left out)."""
+        t = list(self.sip_times)
+        return [b - a for a, b in zip(t, t[1:]) if b - a < 1.0]
 
     def start(self) -> "EmulatorServer":
         self._thread = threading.Thread(target=self.serve_forever, name="p2os-emulator", daemon=True)
@@ -568,7 +709,10 @@ class EmulatorServer:
                     if data:
                         self._write(core.receive(data, now))
                         core.close_requested = False
-            self._write(core.tick(self.clock()))
+            sip = core.tick(self.clock())
+            if sip:
+                self._write(sip)
+                self.sip_times.append(self.clock())
             if core.drop_requested:
                 core.drop_requested = False
                 with self._lock:
@@ -654,8 +798,10 @@ def parse_listen(listen: str) -> tuple[str, int]:
 def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: str = "127.0.0.1",
                    port: int = 8101, sonar_per_sip: int = N_SONARS, log_file: TextIO | None = None,
                    body: Body | None = None, baud: int | None = None,
-                   faults: Faults = Faults()) -> EmulatorServer:
+                   faults: Faults = Faults(), ramp_velocity: bool = True) -> EmulatorServer:
     """An emulator server (not started): ``body`` if given, else ``SimBody(world)``, else ``FreeBody()``.
+
+    Velocity commands ramp at the firmware's acceleration limits unless ``ramp_velocity`` is False.
 
     Raises ``DifnavError`` (exit 2) when the TCP address cannot be bound.
     """
@@ -663,7 +809,8 @@ def build_emulator(*, world=None, seed: int = 0, transport: str = "tcp", host: s
 
     if body is None:
         body = SimBody(world, seed=seed) if world is not None else FreeBody()
-    core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file, faults=faults)
+    core = EmulatorCore(body, sonar_per_sip=sonar_per_sip, log_file=log_file, faults=faults,
+                        ramp_velocity=ramp_velocity)
     try:
         return EmulatorServer(core, transport=transport, host=host, port=port, baud=baud)
     except OSError as e:
