@@ -69,7 +69,8 @@ class Body(Protocol):
     ``step`` advances the body by ``dt`` under the commanded (v, w) and returns its new pose; ``pose``
     is the current pose in the world frame; ``read_sonar`` returns the 16 ranges in m (5 m = no echo);
     ``stalled`` is True while the body is pushing against an obstacle. Optional attributes ``v`` and
-    ``w`` (actual velocities) feed the SIP's wheel speeds; without them the commanded ones are used.
+    ``w`` (actual velocities) feed the SIP's wheel speeds; without them, or with ``follows_commands``
+    True (an ideal body), the drive's commanded speeds at the end of the period are used.
     """
 
     pose: Pose
@@ -82,6 +83,10 @@ class Body(Protocol):
 
 class FreeBody:
     """A unicycle in free space that follows its command exactly; every sonar reads ``ranges`` m."""
+
+    #: Its speed is the drive's: the SIP reports the profile's speed at the end of a period, not the
+    #: mean over the last substep the body was stepped with.
+    follows_commands = True
 
     def __init__(self, pose: Pose = Pose(0.0, 0.0, 0.0), ranges: float | Sequence[float] = 5.0):
         self.pose = pose
@@ -416,7 +421,6 @@ class EmulatorCore:
             body.step(v, w, self.period)
             return v, w
         h = self.period / self.substeps
-        v = w = 0.0
         for _ in range(self.substeps):
             v = drive.trans.command(h)
             w = drive.rot.command(h)
@@ -427,7 +431,7 @@ class EmulatorCore:
             mid = p0.theta + 0.5 * dth
             drive.trans.advance((p1.x - p0.x) * math.cos(mid) + (p1.y - p0.y) * math.sin(mid))
             drive.rot.advance(dth)
-        return v, w
+        return drive.trans.v, drive.rot.v
 
     def odometry(self) -> Pose:
         """Body pose relative to the last SETO origin (m, rad)."""
@@ -439,8 +443,9 @@ class EmulatorCore:
     def make_sip(self, v_cmd: float = 0.0, w_cmd: float = 0.0) -> p2os.Sip:
         f = self.factors
         odo = self.odometry()
-        v = getattr(self.body, "v", v_cmd) * 1000.0      # mm/s
-        w = getattr(self.body, "w", w_cmd)               # rad/s
+        ideal = getattr(self.body, "follows_commands", False)
+        v = (v_cmd if ideal else getattr(self.body, "v", v_cmd)) * 1000.0   # mm/s
+        w = w_cmd if ideal else getattr(self.body, "w", w_cmd)              # rad/s
         half_diff = w / f.diff_conv                      # (V_R - V_L) / 2, mm/s
         th = int(round(odo.theta / f.angle_conv))
         th = (th + 2048) % 4096 - 2048
