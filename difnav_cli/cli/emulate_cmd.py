@@ -43,7 +43,12 @@ def emulate(
 ) -> None:
     """Emulate a Pioneer 2-DX speaking P2OS (name/class/subclass 'Pioneer'/'p2dx'), backed by the simulator.
 
-    Point 'difnav run --robot PORT' at the printed port. Runs until Ctrl-C or SIGTERM. Between sessions the robot brakes to rest and stays where it stopped, as a real one does: restart the emulator for a fresh start at the world's start pose.
+    Point 'difnav run --robot PORT' (or an ARIA program) at the printed port. Runs until Ctrl-C or SIGTERM. Between sessions the robot brakes to rest and stays where it stopped, as a real one does: restart the emulator for a fresh start at the world's start pose.
+
+    Emulated: SYNC0-2, OPEN, CLOSE, a SIP every 100 ms on a fixed schedule, the 2 s watchdog, ENABLE, SONAR, SETO, CONFIG; VEL, RVEL, ROTATE, VEL2, STOP, ESTOP; MOVE (mm, relative), HEAD (deg, absolute), DHEAD (deg, relative) as trapezoid profiles under SETV, SETA, SETRV, SETRA (defaults 400 mm/s, 300 mm/s^2, 100 deg/s, 100 deg/s^2); a velocity command ends a position move on its axis and vice versa; SIP type 0x33 while moving, 0x32 once a move is done.
+
+    Acknowledged, no effect: POLLING, SAY, JOYINFO, ENCODER, SETRVDIR, DIGOUT, IOREQUEST, BUMPSTALL, HOSTBAUD, GYRO, BATTERYINFO, SOUNDTOG, SIM_SET_POSE, SIM_RESET. Not emulated: encoder, IO, battery, gyro and joystick packets, bumpers, gripper, lateral motion; other commands are logged once with their number and ignored.
+
     Exit codes: 0 stopped, 1 invalid world, 2 usage or I/O error.
     """
     import threading
