@@ -1,7 +1,9 @@
-"""Build of the one optional C extension (difnav_cli/sim/_ring.c); everything else is in pyproject.toml.
+"""Build of the optional C extensions; everything else is in pyproject.toml.
 
-optional=True: without a C compiler the install still succeeds and the simulator uses its numpy
-path (the same readings, ~3x slower per ring). -ffp-contract=off keeps the compiler from fusing a
+difnav_cli/sim/_ring.c (the sonar ring read) and difnav_cli/navigator/_search.c (the planners' grid
+search). optional=True: without a C compiler the install still succeeds and the simulator and the
+planners use their numpy/Python paths (the same results: the sonar ~3x slower per ring, the search
+much slower). -ffp-contract=off keeps the compiler from fusing a
 multiply and an add, which would change the last bit and break equality with the numpy path.
 """
 
@@ -11,4 +13,6 @@ from setuptools import Extension, setup
 
 args = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off"]
 setup(ext_modules=[Extension("difnav_cli.sim._ring", ["difnav_cli/sim/_ring.c"], extra_compile_args=args,
-                             optional=True)])
+                             optional=True),
+                   Extension("difnav_cli.navigator._search", ["difnav_cli/navigator/_search.c"],
+                             extra_compile_args=args, optional=True)])

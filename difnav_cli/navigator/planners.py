@@ -1,0 +1,231 @@
+"""Route planners on a CostMap: a registry of small classes with one method, ``plan`` (issue 10).
+
+    PLANNERS.get("astar")(params).plan(costmap, start_xy, goal_xy) -> Route | None
+
+``astar``: A* from the start cell to the goal cell (search.astar). ``dijkstra``: the navigation
+function: the cost-to-go from the goal to every cell (search.dijkstra), kept while the cost map and
+the goal are unchanged, so a replan from a new start is a walk down the field, and the navigator can
+read the cost-to-go at its pose (``Route.cost_to_go.at(x, y)``) to measure progress.
+
+A start in a lethal cell (the robot pressed against a wall, or drifted into the inflation band) still
+plans: the route first escapes to the nearest non-lethal cell, by the shortest way that avoids
+obstacle cells where it can (``_escape``). A goal in a lethal but obstacle-free cell is reached the
+same way from its nearest free cell. A goal in an obstacle or outside the grid, a start outside the
+grid, or a goal not connected to the start gives None.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from difnav_cli.navigator import search
+from difnav_cli.navigator.costmap import CostMap
+from difnav_cli.registry import Registry
+
+# Escape search: an obstacle cell costs this many times a free one to cross (only if no other way);
+# the search gives up after this many cells (the robot is deep inside a region with no free cell).
+_OBSTACLE_PENALTY = 100.0
+_ESCAPE_CELLS = 50_000
+
+
+class CostToGo:
+    """Dijkstra's cost-to-go field toward one goal: ``at(x, y)`` -> cost * m (inf unreachable/lethal)."""
+
+    def __init__(self, dist: np.ndarray, resolution: float, origin: tuple[float, float], offset: float = 0.0):
+        self.dist = dist
+        self.dist.flags.writeable = False
+        self.resolution = resolution
+        self.origin = origin
+        self.offset = offset  # cost of the last leg when the goal itself lies in the lethal band
+
+    def at(self, x: float, y: float) -> float:
+        """Cost-to-go (cost * m) from the cell holding (x, y); inf outside the grid, in lethal cells
+        and where the goal cannot be reached."""
+        ix = math.floor((x - self.origin[0]) / self.resolution)
+        iy = math.floor((y - self.origin[1]) / self.resolution)
+        h, w = self.dist.shape
+        if not (0 <= ix < w and 0 <= iy < h):
+            return math.inf
+        return self.dist.item(iy, ix) + self.offset
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """A planned route. points: (n, 2) m, from the start to the goal (n >= 2); s: (n,) cumulative arc
+    length (m, s[0] = 0); length: s[-1] (m); cost: the search's cost of the route (cost * m: length
+    weighted by the cost map); cost_to_go: the navigation function it came from (dijkstra) or None."""
+
+    points: np.ndarray
+    s: np.ndarray
+    length: float
+    cost: float
+    cost_to_go: CostToGo | None = None
+
+    @classmethod
+    def from_points(cls, points, cost: float, cost_to_go: CostToGo | None = None) -> "Route":
+        p = np.array(points, dtype=np.float64).reshape(-1, 2)
+        if len(p) == 1:
+            p = np.vstack([p, p])
+        seg = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        p.flags.writeable = False
+        s.flags.writeable = False
+        return cls(p, s, float(s[-1]), float(cost), cost_to_go)
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Planner settings (none yet: the cost map's parameters shape the route)."""
+
+
+class Planner:
+    """Base of the planners. Subclasses implement ``plan``; ``compiled``: None = the C search where it
+    was built, False = the pure-Python reference, True = C or an error."""
+
+    Params: ClassVar[type] = PlannerParams
+
+    def __init__(self, params: PlannerParams | None = None, *, compiled: bool | None = None):
+        self.params = params or self.Params()
+        self.compiled = compiled
+
+    def plan(self, costmap: CostMap, start_xy: tuple[float, float],
+             goal_xy: tuple[float, float]) -> Route | None:
+        """Route from ``start_xy`` to ``goal_xy`` (m) on ``costmap``, or None if there is none."""
+        raise NotImplementedError
+
+
+PLANNERS: Registry[type[Planner]] = Registry("planner")
+
+
+@PLANNERS.register("astar")
+class AStarPlanner(Planner):
+    """A* from the start cell to the goal cell, 8-connected, octile heuristic times the least cost."""
+
+    def plan(self, costmap, start_xy, goal_xy):
+        ends = _ends(costmap, start_xy, goal_xy)
+        if ends is None:
+            return None
+        (s_cell, s_leg, s_cost), (g_cell, g_leg, g_cost) = ends
+        w = costmap.shape[1]
+        found = search.astar(costmap.cost, costmap.resolution, (s_cell % w, s_cell // w), (g_cell % w, g_cell // w),
+                             costmap.min_cost, compiled=self.compiled)
+        if found is None:
+            return None
+        cells, cost = found
+        return _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost + s_cost + g_cost)
+
+
+@PLANNERS.register("dijkstra")
+class DijkstraPlanner(Planner):
+    """Navigation function: the cost-to-go from the goal over the whole grid, then a descent from the
+    start. The field is kept until the cost map changes (its ``version``) or the goal cell moves."""
+
+    def __init__(self, params=None, *, compiled=None):
+        super().__init__(params, compiled=compiled)
+        self._key: tuple | None = None
+        self._field: tuple[np.ndarray, np.ndarray] | None = None
+
+    def field(self, costmap: CostMap, goal_cell: int) -> tuple[np.ndarray, np.ndarray]:
+        """(dist, nxt) toward flat cell ``goal_cell``, computed or reused."""
+        key = (id(costmap), costmap.version, goal_cell, costmap.shape)
+        if self._key != key or self._field is None:
+            w = costmap.shape[1]
+            self._field = search.dijkstra(costmap.cost, costmap.resolution, (goal_cell % w, goal_cell // w),
+                                          compiled=self.compiled)
+            self._key = key
+            self._costmap = costmap  # holds the map alive so id() cannot be reused while cached
+        return self._field
+
+    def plan(self, costmap, start_xy, goal_xy):
+        ends = _ends(costmap, start_xy, goal_xy)
+        if ends is None:
+            return None
+        (s_cell, s_leg, s_cost), (g_cell, g_leg, g_cost) = ends
+        dist, nxt = self.field(costmap, g_cell)
+        w = costmap.shape[1]
+        cells = search.descend(dist, nxt, (s_cell % w, s_cell // w))
+        if cells is None:
+            return None
+        ctg = CostToGo(dist, costmap.resolution, costmap.origin, g_cost)
+        cost = dist.item(s_cell // w, s_cell % w) + s_cost + g_cost
+        return _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost, ctg)
+
+
+# -- shared pieces -----------------------------------------------------------------------------------
+
+def _ends(costmap: CostMap, start_xy, goal_xy):
+    """((start free cell, escape leg cells, leg cost), (goal free cell, leg, cost)) or None."""
+    sx, sy = costmap.cell_of(float(start_xy[0]), float(start_xy[1]))
+    gx, gy = costmap.cell_of(float(goal_xy[0]), float(goal_xy[1]))
+    if not (costmap.contains(sx, sy) and costmap.contains(gx, gy)):
+        return None
+    if costmap.blocked[gy, gx]:
+        return None
+    start = _escape(costmap, sx, sy)
+    goal = _escape(costmap, gx, gy)
+    if start is None or goal is None:
+        return None
+    return start, goal
+
+
+def _escape(costmap: CostMap, ix: int, iy: int) -> tuple[int, list[int], float] | None:
+    """From cell (ix, iy): (nearest non-lethal cell, cells from (ix, iy) to it, length m) by Dijkstra
+    over the grid where obstacle cells cost ``_OBSTACLE_PENALTY`` times more; the cell itself if it
+    is not lethal; None if no free cell is found within ``_ESCAPE_CELLS`` cells."""
+    h, w = costmap.shape
+    c0 = iy * w + ix
+    lethal = costmap.lethal
+    if not lethal[iy, ix]:
+        return c0, [c0], 0.0
+    blocked = costmap.blocked
+    res = costmap.resolution
+    dist = {c0: 0.0}
+    parent: dict[int, int] = {}
+    done = set()
+    heap = [(0.0, c0)]
+    while heap and len(done) < _ESCAPE_CELLS:
+        d, cur = heapq.heappop(heap)
+        if cur in done:
+            continue
+        done.add(cur)
+        x, y = cur % w, cur // w
+        if not lethal[y, x]:
+            path = [cur]
+            while path[-1] != c0:
+                path.append(parent[path[-1]])
+            path.reverse()
+            return cur, path, d
+        for dx, dy, off, diag in search._neighbours(w, h):
+            nx, ny = x + dx, y + dy
+            if not (0 <= nx < w and 0 <= ny < h):
+                continue
+            n = cur + off
+            step = res * (search.SQRT2 if diag else 1.0) * (_OBSTACLE_PENALTY if blocked[ny, nx] else 1.0)
+            nd = d + step
+            if nd < dist.get(n, math.inf):
+                dist[n] = nd
+                parent[n] = cur
+                heapq.heappush(heap, (nd, n))
+    return None
+
+
+def _route(costmap: CostMap, start_xy, goal_xy, cells: list[int], cost: float,
+           ctg: CostToGo | None = None) -> Route:
+    """Cell centres of ``cells``, the first and last replaced by the exact start and goal points."""
+    w = costmap.shape[1]
+    arr = np.asarray(cells, dtype=np.int64)
+    r = costmap.resolution
+    pts = np.empty((len(arr), 2))
+    pts[:, 0] = costmap.origin[0] + (arr % w + 0.5) * r
+    pts[:, 1] = costmap.origin[1] + (arr // w + 0.5) * r
+    pts[0] = (float(start_xy[0]), float(start_xy[1]))
+    if len(pts) > 1:
+        pts[-1] = (float(goal_xy[0]), float(goal_xy[1]))
+    else:
+        pts = np.vstack([pts, [(float(goal_xy[0]), float(goal_xy[1]))]])
+    return Route.from_points(pts, cost, ctg)
