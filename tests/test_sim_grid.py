@@ -27,7 +27,9 @@ def test_edt_equals_brute_force(seed, p):
     rng = np.random.default_rng(seed)
     occ = rng.random((13, 17)) < p
     occ[rng.integers(0, 13), rng.integers(0, 17)] = True
-    assert np.allclose(distance_transform(occ), brute_edt(occ))
+    want = brute_edt(occ)
+    assert np.allclose(distance_transform(occ), want)  # the C transform, where built
+    assert np.allclose(distance_transform(occ, compiled=False), want)
 
 
 def test_rect_on_cell_boundaries_is_exact():

@@ -1,4 +1,8 @@
-"""Ray table: ranges against closed-form distances to walls, and against an exact grid traversal."""
+"""Ray march: ranges against closed-form distances to walls and discs, and against an exact grid traversal.
+
+The march (raycast.march, and _ring.c's copy of it) must be the exact grid ray cast at any heading:
+the range to the face of the first occupied cell, as Amanatides-Woo traversal finds it.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +11,24 @@ import math
 import numpy as np
 import pytest
 
-from difnav_cli.sim.grid import rasterise
-from difnav_cli.sim.raycast import RayTable, cast_ray_exact
+from difnav_cli.sim.grid import OccupancyGrid, rasterise, surface_normals
+from difnav_cli.sim.raycast import NO_NORMAL, boundary_normals, cast_ray_exact, march, normal_codes
+
+
+class Caster:
+    """The numpy march on a grid, in metres and radians (what the tests compare with closed forms)."""
+
+    def __init__(self, grid, reach=5.25):
+        self.g = grid
+        self.reach = reach
+
+    def cast(self, x, y, phi):
+        g = self.g
+        x, y, phi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (x, y, phi))
+        res = g.resolution
+        t, _ = march(g.clearance_map.ravel(), g.shape[1], g.shape[0], 1.0 / res, self.reach / res,
+                     (x - g.origin[0]) / res, (y - g.origin[1]) / res, np.cos(phi), np.sin(phi))
+        return t * res
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +36,7 @@ def room():
     # free space x in [0, 4], y in [0, 3]; walls 0.1 m thick
     rects = [(-0.1, -0.1, 4.1, 0.0), (-0.1, 3.0, 4.1, 3.1), (-0.1, -0.1, 0.0, 3.1), (4.0, -0.1, 4.1, 3.1)]
     g = rasterise(0.05, (-0.5, -0.5, 4.5, 3.5), rects=rects)
-    return g, RayTable(g, n_bins=360, max_range=5.0)
+    return g, Caster(g)
 
 
 def closed_form_room(x, y, phi):
@@ -37,34 +57,24 @@ def closed_form_room(x, y, phi):
 def test_ranges_match_closed_form(room):
     g, tb = room
     rng = np.random.default_rng(3)
-    far, every = [], []
-    for _ in range(600):
-        x, y = rng.uniform(0.3, 3.7), rng.uniform(0.3, 2.7)
-        b = int(rng.integers(0, 360))
-        phi = 2 * math.pi * b / 360
+    errs = []
+    for _ in range(2000):
+        x, y = rng.uniform(0.05, 3.95), rng.uniform(0.05, 2.95)
+        phi = rng.uniform(-math.pi, math.pi)  # any heading: there are no direction bins
         want = closed_form_room(x, y, phi)
         if want > 5.0:
             continue
-        got = tb.cast(np.array([x]), np.array([y]), np.array([b]))[0]
-        hx, hy = x + want * math.cos(phi), y + want * math.sin(phi)
-        near_corner = min(abs(hx), abs(hx - 4.0)) < 0.3 and min(abs(hy), abs(hy - 3.0)) < 0.3
-        on_x_wall = min(abs(hx), abs(hx - 4.0)) < 1e-6
-        cos_inc = abs(math.cos(phi)) if on_x_wall else abs(math.sin(phi))
-        every.append(abs(got - want))
-        if not near_corner and cos_inc >= 0.5:
-            far.append(abs(got - want))
-    # Flat walls met within 60 deg of the normal: exact up to the table's 2 mm range quantum. More
-    # grazing rays and rays near a corner get a sub-cell correction bounded to a cell.
-    assert max(far) < 0.003
-    assert np.percentile(every, 95) < 0.01
+        errs.append(abs(tb.cast(x, y, phi)[0] - want))
+    # the walls lie on cell faces, so the grid holds the room exactly: only rounding is left,
+    # at grazing incidence and in the corners alike
+    assert len(errs) > 1500 and max(errs) < 1e-9
 
 
 def test_perpendicular_wall_from_anywhere_in_a_cell(room):
     _, tb = room
     # sub-cell origins: the range follows the origin continuously (no cell-size steps)
     for x in np.linspace(1.0, 1.05, 7):
-        got = tb.cast(np.array([x]), np.array([1.5]), np.array([0]))[0]
-        assert abs(got - (4.0 - x)) < 0.0015
+        assert tb.cast(x, 1.5, 0.0)[0] == pytest.approx(4.0 - x, abs=1e-12)
 
 
 def test_exact_traversal_matches_closed_form(room):
@@ -122,55 +132,94 @@ def _world(seed, res=0.05):
 def test_boxes_against_closed_form():
     rng, rects, _ = _world(11)
     g = rasterise(0.05, (-4, -4, 4, 4), rects=rects)  # on the cell lattice: the grid holds them exactly
-    tb = RayTable(g, n_bins=360, max_range=5.0)
-    every, clean = [], []
-    while len(clean) < 500:
-        x, y = rng.uniform(-3.5, 3.5, 2)
-        if g.clearance(x, y) < 0.1:
+    tb = Caster(g)
+    errs = []
+    while len(errs) < 1000:
+        x, y = rng.uniform(-3.9, 3.9, 2)
+        if g.occupied(x, y):
             continue
-        b = int(rng.integers(0, 360))
-        phi = 2 * math.pi * b / 360
-        c, s = math.cos(phi), math.sin(phi)
-        ts = [ray_box(x, y, c, s, r) for r in rects]
-        want = min(ts + [math.inf])
+        phi = rng.uniform(-math.pi, math.pi)
+        want = min([ray_box(x, y, math.cos(phi), math.sin(phi), r) for r in rects] + [math.inf])
         if want > 5.0:
             continue
-        err = abs(tb.cast(np.array([x]), np.array([y]), np.array([b]))[0] - want)
-        every.append(err)
-        # incidence on the face met (closed form), and whether the ray passes close to a corner
-        r = rects[int(np.argmin(ts))]
-        hx = x + want * c
-        cos_inc = abs(c) if min(abs(hx - r[0]), abs(hx - r[2])) < 1e-6 else abs(s)
-        if cos_inc > math.cos(math.radians(45)) and not _grazes_a_corner(x, y, c, s, want, rects, tol=0.05):
-            clean.append(err)
-    # A face met squarely is exact up to the 2 mm range quantum. A discrete line can be up to a cell
-    # off the true ray sideways, so a ray passing within a cell of a corner may hit or miss it, and a
-    # grazing ray may meet the face a few cells off: those are the outliers.
-    assert np.mean(np.array(clean) < 0.003) > 0.98
-    assert np.median(every) < 0.002
+        errs.append(abs(tb.cast(x, y, phi)[0] - want))
+    # corners, grazing rays and all: the first box met, to rounding
+    assert max(errs) < 1e-9
 
 
 def test_discs_against_closed_form():
     rng, _, discs = _world(12)
     g = rasterise(0.05, (-4, -4, 4, 4), circles=discs)
-    tb = RayTable(g, n_bins=360, max_range=5.0)
-    errs = []
+    tb = Caster(g)
+    errs, grid_errs = [], []
     while len(errs) < 400:
         x, y = rng.uniform(-3.5, 3.5, 2)
         if g.clearance(x, y) < 0.1:
             continue
-        b = int(rng.integers(0, 360))
-        phi = 2 * math.pi * b / 360
+        phi = rng.uniform(-math.pi, math.pi)
         want = min([ray_disc(x, y, math.cos(phi), math.sin(phi), d) for d in discs] + [math.inf])
         if want > 5.0:
             continue
-        errs.append(abs(tb.cast(np.array([x]), np.array([y]), np.array([b]))[0] - want))
-    # a disc on a 5 cm grid is a staircase: its boundary is within a cell of the true circle
-    assert np.median(errs) < 0.03
+        got = tb.cast(x, y, phi)[0]
+        errs.append(abs(got - want))
+        grid_errs.append(abs(got - cast_ray_exact(g, x, y, phi)))
+    # a disc on a 5 cm grid is a staircase within a cell of the true circle (a ray grazing one may
+    # meet the staircase and miss the circle); against the grid itself the march is exact
+    assert np.median(errs) < 0.03 and max(grid_errs) < 1e-9
 
 
-def test_no_hit_is_infinite():
+def _random_grid(seed, shape=(60, 80), p=0.03):
+    rng = np.random.default_rng(seed)
+    occ = rng.random(shape) < p
+    occ[rng.integers(0, shape[0], 8), :] |= rng.random((8, shape[1])) < 0.6  # broken walls too
+    return rng, OccupancyGrid(0.05, (-1.0, -2.0), occ)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_march_is_the_exact_traversal_on_random_grids(seed):
+    # scattered cells and gappy walls: many corners and rays through one-cell gaps
+    rng, g = _random_grid(seed)
+    tb = Caster(g, reach=50.0)
+    x0, x1, y0, y1 = g.extent
+    n = 1500
+    xs, ys = rng.uniform(x0 - 0.2, x1 + 0.2, n), rng.uniform(y0 - 0.2, y1 + 0.2, n)
+    phis = rng.uniform(-math.pi, math.pi, n)
+    phis[:40] = rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2, math.pi / 4], 40)  # along the axes, diagonals
+    got = tb.cast(xs, ys, phis)
+    for x, y, phi, t in zip(xs, ys, phis, got):
+        want = cast_ray_exact(g, x, y, phi, max_range=50.0)
+        assert (t == want) if math.isinf(want) else (t == pytest.approx(want, abs=1e-9)), (x, y, phi)
+
+
+def test_reach_and_the_origin_cases():
     g = rasterise(0.05, (0.0, 0.0, 12.0, 1.0), rects=[(11.5, 0.0, 12.0, 1.0)])
-    tb = RayTable(g, n_bins=360, max_range=5.0)
-    assert tb.cast(np.array([1.0]), np.array([0.5]), np.array([0]))[0] == math.inf
-    assert abs(tb.cast(np.array([7.0]), np.array([0.5]), np.array([0]))[0] - 4.5) < 0.002
+    tb = Caster(g, reach=5.25)
+    assert tb.cast(1.0, 0.5, 0.0)[0] == math.inf  # the wall is 10.5 m off: beyond reach
+    assert tb.cast(7.0, 0.5, 0.0)[0] == pytest.approx(4.5, abs=1e-12)
+    assert tb.cast(6.3, 0.5, 0.0)[0] == pytest.approx(5.2, abs=1e-12)  # within the reach margin
+    assert tb.cast(11.7, 0.5, 1.0)[0] == 0.0  # the origin is in the wall
+    assert tb.cast(-0.3, 0.5, 0.0)[0] == math.inf  # the origin is off the grid: no echo
+    assert tb.cast(7.0, 0.5, math.pi)[0] == math.inf  # leaves the grid before meeting anything
+
+
+def test_boundary_normals_are_surface_normals_where_computed():
+    rng, g = _random_grid(4)
+    occ = rasterise(0.05, (-2, -2, 2, 2), rects=[(-1, -1, 0.5, 0.2)], circles=[(1.2, 1.0, 0.4)],
+                    segments=[(-1.5, 1.5, 0.0, 0.8, 0.1)]).occ
+    for grid_occ in (g.occ, occ):
+        nx, ny = surface_normals(grid_occ)
+        cells = np.flatnonzero(grid_occ)
+        bx, by = boundary_normals(grid_occ, cells)
+        assert np.allclose(bx, nx.ravel()[cells], atol=1e-12) and np.allclose(by, ny.ravel()[cells], atol=1e-12)
+
+
+def test_normal_codes_of_walls_and_interior():
+    g = rasterise(0.05, (-1, -1, 1, 1), rects=[(-0.5, -0.5, 0.5, 0.5)])
+    codes = normal_codes(g.occ)
+    h, w = g.shape
+    iy, ix = g.cell_of(0.0, 0.0)[::-1]
+    assert codes[iy, ix] == NO_NORMAL  # inside the block: no ray enters there first
+    assert codes[iy, g.cell_of(0.49, 0.0)[0]] == 0  # the east face: normal along x
+    assert codes[g.cell_of(0.0, 0.49)[1], ix] == 90  # the north face: along y
+    assert codes[g.cell_of(0.49, 0.49)[1], g.cell_of(0.49, 0.49)[0]] == 45  # the corner: diagonal
+    assert (codes[~g.occ] == NO_NORMAL).all()

@@ -1,8 +1,10 @@
-"""The compiled ring read (difnav_cli/sim/_ring.c) against the numpy path: the same bits, and no bad index.
+"""The C extension (difnav_cli/sim/_ring.c) against the numpy paths: the same bits, and no bad index.
 
-The numpy path is itself held to closed forms in test_sim_sonar.py; here the C loop must reproduce it
-exactly (same float operations in the same order), from random poses with noise, near and beyond
-the grid's edge, for other cone samplings, and over a whole simulated episode.
+The numpy paths are themselves held to closed forms and brute force (test_sim_sonar.py,
+test_sim_raycast.py, test_sim_grid.py); here the C loops must reproduce them exactly (same float
+operations in the same order): the ring read from random poses with noise, near and beyond the
+grid's edge, for other cone samplings, batched, and over a whole simulated episode; the ray march
+alone; and the distance transform.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ import pytest
 
 from difnav_cli.config.rulebase import load_rulebase
 from difnav_cli.geometry import Pose
-from difnav_cli.sim import sonar_model
+from difnav_cli.sim import grid as grid_mod, sonar_model
+from difnav_cli.sim.grid import distance_transform, rasterise
+from difnav_cli.sim.raycast import STEP_BIAS, code_normals, march
 from difnav_cli.sim.runner import Simulation
 from difnav_cli.sim.sonar_model import SonarModel, SonarNoise
 from difnav_cli.sim.world import load_world
@@ -67,10 +71,55 @@ def _poses(world, n, margin, seed=3):
 @pytest.mark.parametrize("ideal", [False, True])
 def test_compiled_equals_numpy_bit_for_bit(office, ideal):
     fast, slow = _pair(office, ideal=ideal)
-    # margin 0: inside the grid, most poses in walls or free space alike (the table covers both)
-    for p in _poses(office, 3000, 0.0):
+    # margin 0: inside the grid, poses in walls or free space alike
+    for p in _poses(office, 400, 0.0):
         a, b = fast.read(p), slow.read(p)
         assert a.tobytes() == b.tobytes(), p
+
+
+@needs_ext
+@pytest.mark.parametrize("ideal", [False, True])
+def test_batched_read_equals_numpy_bit_for_bit(office, ideal):
+    fast, slow = _pair(office, ideal=ideal)
+    poses = np.array([[p.x, p.y, p.theta] for p in _poses(office, 4000, 0.5, seed=9)])
+    a, b = fast.read_many(poses), slow.read_many(poses)
+    assert a.shape == (4000, 16) and a.tobytes() == b.tobytes()
+    # and one pose of the batch is the single read of that pose (noise aside)
+    one = SonarModel(office.grid, office.sonar, ideal=True)
+    assert one.read_many(poses[:50]).tobytes() == np.array([one.read(Pose(*p)) for p in poses[:50]]).tobytes()
+
+
+@needs_ext
+def test_compiled_march_equals_numpy_march(office):
+    sm = SonarModel(office.grid, office.sonar)
+    g = office.grid
+    h, w = g.shape
+    rng = np.random.default_rng(4)
+    n = 20000
+    ox, oy = rng.uniform(-5, w + 5, n), rng.uniform(-5, h + 5, n)
+    th = rng.uniform(-np.pi, np.pi, n)
+    th[:200] = rng.choice([0.0, np.pi / 2, np.pi, -np.pi / 2], 200)  # axis-parallel rays: u has a zero
+    ux, uy = np.cos(th), np.sin(th)
+    ux[:200] = np.rint(ux[:200])
+    uy[:200] = np.rint(uy[:200])
+    t, cell = np.empty(n), np.empty(n, dtype=np.int64)
+    sm._ring.cast(ox, oy, ux, uy, t, cell)
+    t2, cell2 = march(g.clearance_map.ravel(), w, h, 1.0 / g.resolution, sm._reach, ox, oy, ux, uy)
+    assert t.tobytes() == t2.tobytes() and np.array_equal(cell, cell2)
+    assert np.isfinite(t).mean() > 0.3  # most rays met something: the comparison has substance
+
+
+@needs_ext
+def test_compiled_edt_equals_numpy_edt():
+    rng = np.random.default_rng(5)
+    for shape, p in [((1, 1), 0.0), ((1, 1), 1.0), ((1, 37), 0.1), ((41, 1), 0.1), ((57, 83), 0.002),
+                     ((57, 83), 0.05), ((120, 90), 0.3), ((64, 64), 0.0)]:
+        occ = rng.random(shape) < p
+        a = distance_transform(occ)
+        b = distance_transform(occ, compiled=False)
+        assert a.tobytes() == b.tobytes(), (shape, p)
+    big = rasterise(0.05, (0, 0, 30, 20), rects=[(0, 9.95, 30, 10.05), (14.95, 0, 15.05, 20)]).occ
+    assert distance_transform(big).tobytes() == distance_transform(big, compiled=False).tobytes()
 
 
 @needs_ext
@@ -124,50 +173,58 @@ def test_a_whole_episode_is_the_same_on_both_paths(monkeypatch):
         assert (s.t, s.pose, s.ranges, s.record.command) == (t.t, t.pose, t.ranges, t.record.command)
 
 
-# -- the C side checks what it is given: a wrong table is an error, never a stray read ---------------
+# -- the C side checks what it is given: a wrong buffer is an error, never a stray read ------------
 
 @needs_ext
-def test_ring_rejects_bad_tables_and_arguments(office):
-    sm = SonarModel(office.grid, office.sonar, np.random.default_rng(0))
-    tb = sm.table
-    h, w = office.grid.occ.shape
-    nb, k, n = sm.n_bins, sm._k, 16
-    mf = np.zeros((nb, 2, n * k))
-    boff = np.zeros((nb, 2, n * k), dtype=np.int64)
-    gains = np.zeros((3, nb * 32))
-    dk = np.ascontiguousarray(tb.decode_k, dtype=np.int64)
+def test_ring_rejects_bad_buffers_and_arguments(office):
+    g = office.grid
+    h, w = g.shape
+    k, n = 5, 16
+    field = g.clearance_map.ravel()
+    codes = g.normal_codes.ravel()
+    ntab = code_normals()
+    geom = np.zeros((4, n * k))
+    geom[2] = 1.0  # every ray along +x from the robot centre
     Ring = sonar_model._Ring
-    ok = (mf, boff, tb.codes, tb.decode_t, dk, gains, nb, k, n, w, h, 0.1, 5.0)
+    ok = (field, codes, ntab, geom, w, h, k, n, 0.05, 105.0, 0.1, 5.0, -1.0, STEP_BIAS)
     ring = Ring(*ok)
-    # zero mounts, offsets and gains: every ray reads the stored range of cell (10, 10) in bin 0
-    expect = min(max(float(tb.decode_t[tb.codes[10 * w + 10]]), 0.1), 5.0)
-    assert ring.read(0, 10.25, 10.75, None) == [expect] * n
-    assert ring.read(0, 10.25, 10.75, np.full(n, 1e9)) == [5.0] * n  # noise before the clip
+    # a pose in the open: every ray reads the grid cast along +x from it
+    x, y = (1.0 - g.origin[0]) / 0.05, (0.0 - g.origin[1]) / 0.05
+    t, _ = march(field, w, h, 20.0, 105.0, np.array([x]), np.array([y]), np.array([1.0]), np.array([0.0]))
+    expect = min(max(float(t[0]) * 0.05, 0.1), 5.0)
+    assert ring.read(x, y, 1.0, 0.0, None) == [expect] * n
+    assert ring.read(x, y, 1.0, 0.0, np.full(n, 1e9)) == [5.0] * n  # noise before the clip
     bad = {
-        0: np.zeros((nb, 2, n * k - 1)),  # mount table too short
-        1: boff.astype(np.int32),  # wrong integer width
-        2: tb.codes[:-1],  # table too short for the grid
-        3: tb.decode_t[:100],
-        5: np.zeros((2, 7)),  # gains not 3 rows
+        0: field[:-1],  # clearance map too short for the grid
+        1: codes.astype(np.int16),  # wrong item type
+        2: ntab[:, :100],
+        3: np.zeros((4, n * k - 1)),  # ray geometry too short
     }
     for i, arr in bad.items():
         args = list(ok)
         args[i] = arr
         with pytest.raises(ValueError):
             Ring(*args)
-    far = boff.copy()
-    far[3, 0, 5] = nb * w * h  # a direction offset past the table's end
-    with pytest.raises(ValueError, match="out of range"):
-        Ring(mf, far, tb.codes, tb.decode_t, dk, gains, nb, k, n, w, h, 0.1, 5.0)
-    neg = boff.copy()
-    neg[0, 1, 0] = -1
-    with pytest.raises(ValueError, match="out of range"):
-        Ring(mf, neg, tb.codes, tb.decode_t, dk, gains, nb, k, n, w, h, 0.1, 5.0)
-    with pytest.raises(ValueError, match="heading bin"):
-        ring.read(nb, 10.0, 10.0, None)
-    with pytest.raises(ValueError, match="heading bin"):
-        ring.read(-1, 10.0, 10.0, None)
+    for i, v in ((4, 0), (5, -3), (8, 0.0), (9, -1.0), (13, 0.0), (13, -5.0)):  # sizes, res, reach, bias
+        args = list(ok)
+        args[i] = v
+        with pytest.raises(ValueError):
+            Ring(*args)
     with pytest.raises(ValueError, match="noise"):
-        ring.read(0, 10.0, 10.0, np.zeros(n - 1))
+        ring.read(x, y, 1.0, 0.0, np.zeros(n - 1))
     with pytest.raises(TypeError):
-        ring.read(0, 10.0, 10.0)
+        ring.read(x, y, 1.0, 0.0)
+    out = np.empty((3, n))
+    xs = np.full(3, x)
+    with pytest.raises(ValueError, match="out"):
+        ring.read_many(xs, xs, xs, xs, None, np.empty((2, n)))
+    with pytest.raises(ValueError, match="py"):
+        ring.read_many(xs, xs[:2], xs, xs, None, out)
+    with pytest.raises(ValueError, match="cell"):
+        ring.cast(xs, xs, xs, xs, np.empty(3), np.empty(3, dtype=np.int32))
+    # NaN or infinite poses are no echo, never an out-of-bounds read or an endless march
+    assert ring.read(float("nan"), y, 1.0, 0.0, None) == [5.0] * n
+    assert ring.read(x, y, float("nan"), 0.0, None) == [5.0] * n
+    assert ring.read(float("inf"), y, 1.0, 0.0, None) == [5.0] * n
+    with pytest.raises(ValueError):
+        grid_mod._edt(np.zeros(10, dtype=bool), 3, 3, np.empty(9))

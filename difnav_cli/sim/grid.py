@@ -12,6 +12,11 @@ from typing import Iterable
 
 import numpy as np
 
+try:  # the exact EDT in C (setup.py builds it when a C compiler is there; same values as the numpy path)
+    from difnav_cli.sim._ring import edt as _edt
+except ImportError:
+    _edt = None
+
 
 def _row_distance_1d(occ: np.ndarray, cap: int) -> np.ndarray:
     """Per column, the distance in cells to the nearest occupied cell in the same column (capped)."""
@@ -26,25 +31,42 @@ def _row_distance_1d(occ: np.ndarray, cap: int) -> np.ndarray:
     return np.minimum(np.minimum(idx - below, above - idx), big)
 
 
-def distance_transform(occ: np.ndarray, cap_cells: int | None = None) -> np.ndarray:
+def distance_transform(occ: np.ndarray, cap_cells: int | None = None, *, compiled: bool = True) -> np.ndarray:
     """Exact Euclidean distance (in cells) from each cell centre to the nearest occupied cell centre.
 
-    Two passes (Meijster/Felzenszwalb style): the vertical distance g per column, then
-    D^2(x, y) = min over dx of dx^2 + g(x + dx, y)^2, looped over |dx| <= cap. Values beyond
-    ``cap_cells`` are clipped to cap_cells + 1. Occupied cells read 0.
+    Occupied cells read 0; with no occupied cell at all, h + w + 1 everywhere. Runs the C transform
+    (``_ring.edt``, Meijster: O(cells)) where the extension is built and ``cap_cells`` is None; else
+    the numpy reference below, which gives the same bits. Values beyond ``cap_cells`` are clipped to
+    cap_cells + 1.
+    """
+    occ = np.ascontiguousarray(occ, dtype=bool)
+    if compiled and cap_cells is None and _edt is not None:
+        out = np.empty(occ.shape)
+        _edt(occ, occ.shape[0], occ.shape[1], out)
+        return out
+    return _distance_transform_numpy(occ, cap_cells)
+
+
+def _distance_transform_numpy(occ: np.ndarray, cap_cells: int | None = None) -> np.ndarray:
+    """Two passes (Meijster/Felzenszwalb style): the vertical distance g per column, then
+    D^2(x, y) = min over dx of dx^2 + g(x + dx, y)^2, looped over |dx| until dx^2 exceeds every
+    cell's best so far (no farther column can improve any cell): O(cells x the largest distance).
     """
     h, w = occ.shape
     cap = int(cap_cells) if cap_cells is not None else h + w
     g = _row_distance_1d(occ, cap).astype(np.float64)
     g2 = g * g
     best = g2.copy()
+    worst = float(best.max())
     for dx in range(1, min(cap, w - 1) + 1):
         d2 = float(dx * dx)
-        if d2 > (cap + 1) ** 2:
+        if d2 > (cap + 1) ** 2 or d2 > worst:
             break
         # neighbours to the right (x + dx) and to the left (x - dx)
         np.minimum(best[:, :-dx], g2[:, dx:] + d2, out=best[:, :-dx])
         np.minimum(best[:, dx:], g2[:, :-dx] + d2, out=best[:, dx:])
+        if dx % 16 == 0:
+            worst = float(best.max())
     return np.minimum(np.sqrt(best), cap + 1)
 
 
@@ -108,8 +130,7 @@ class OccupancyGrid:
         self.occ = np.ascontiguousarray(occ, dtype=bool)
         self.occ.setflags(write=False)
         self._clear: np.ndarray | None = None
-        self._normals: tuple[np.ndarray, np.ndarray] | None = None
-        self._cache: dict = {}  # per-grid caches of derived tables (ray tables), keyed by their parameters
+        self._codes: np.ndarray | None = None
 
     # -- geometry ------------------------------------------------------------------------------
     @property
@@ -153,9 +174,14 @@ class OccupancyGrid:
         cells hold -res/2 (a signed field), so interpolation stays exact across a flat wall's face.
         """
         if self._clear is None:
-            d = distance_transform(self.occ) * self.resolution - 0.5 * self.resolution
-            self._clear = np.where(self.occ, -0.5 * self.resolution, np.maximum(d, 0.0))
-            self._clear.setflags(write=False)
+            # in place: one map-sized array at a time (32 MB on a 4 M-cell map, not 100)
+            d = distance_transform(self.occ)
+            d *= self.resolution
+            d -= 0.5 * self.resolution
+            np.maximum(d, 0.0, out=d)
+            d[self.occ] = -0.5 * self.resolution
+            d.setflags(write=False)
+            self._clear = d
         return self._clear
 
     def clearance(self, x: float, y: float) -> float:
@@ -185,11 +211,15 @@ class OccupancyGrid:
         return max(v, 0.0)
 
     @property
-    def normals(self) -> tuple[np.ndarray, np.ndarray]:
-        """(nx, ny) unit surface-normal orientation per cell (see ``surface_normals``)."""
-        if self._normals is None:
-            self._normals = surface_normals(self.occ)
-        return self._normals
+    def normal_codes(self) -> np.ndarray:
+        """Surface orientation of each cell a ray can enter first, one byte a cell
+        (``raycast.normal_codes``: whole degrees modulo 180, 255 = none); for specular reflection."""
+        if self._codes is None:
+            from difnav_cli.sim.raycast import normal_codes
+
+            self._codes = normal_codes(self.occ)
+            self._codes.setflags(write=False)
+        return self._codes
 
 
 # -- building grids from primitives ------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Simulated Pioneer sonar ring: 16 cones of rays cast on the grid, with noise (SPEC §2, issue 4).
+"""Simulated Pioneer sonar ring: 16 cones of rays cast on the grid, with noise (SPEC §2, issues 4, 11).
 
 Each sonar's cone (``cone_deg`` wide, 30 deg by default) is sampled by ``rays`` rays at the centres of
 equal sub-cones (5 rays: -12, -6, 0, 6, 12 deg). A ray meeting a surface more than
@@ -6,6 +6,10 @@ equal sub-cones (5 rays: -12, -6, 0, 6, 12 deg). A ray meeting a surface more th
 least range over the rays that echo, clamped to [min_range, max_range]; then Gaussian range noise
 (``range_sigma``) and, with probability ``dropout``, a lost reading (max range). All randomness comes
 from the numpy Generator passed in.
+
+Rays are marched along the grid's distance field (``raycast``): each ray's range is the exact grid
+ray cast at its true heading (no direction bins, no table), so memory is the clearance map the
+collision check keeps anyway plus one byte a cell, and setup is the distance transform (O(cells)).
 """
 
 from __future__ import annotations
@@ -24,9 +28,9 @@ except ImportError:  # numpy < 2
 from difnav_cli.geometry import Pose
 from difnav_cli.params import SonarParams
 from difnav_cli.sensing.sonar import SONAR_POSES
-from difnav_cli.sim.raycast import N_NORMALS, ray_table
+from difnav_cli.sim.raycast import MARCH_MARGIN, N_ORIENT, NO_NORMAL, STEP_BIAS, code_normals, march
 
-try:  # the ring read compiled (setup.py builds it when a C compiler is there; same readings, ~1 us a ring)
+try:  # the ray march compiled (setup.py builds it when a C compiler is there; the same readings)
     from difnav_cli.sim._ring import Ring as _Ring
 except ImportError:
     _Ring = None
@@ -46,90 +50,100 @@ class SonarNoise:
     cone_deg: float = param(30.0, unit="deg", ge=0.0, le=90.0, doc="full width of each sonar's beam")
 
 
+#: Rays are followed this far (m) beyond max_range, so a surface just beyond it can still read
+#: within range once range noise is added (~17 standard deviations of the default noise).
+REACH_MARGIN = 0.25
+
+
+def describe(grid, noise: SonarNoise, sonar: SonarParams | None = None, *, compiled: bool | None = None) -> str:
+    """One line saying at what resolution the sonar of ``grid`` is simulated (for logs and ``worlds show``)."""
+    params = sonar if sonar is not None else SonarParams()
+    if compiled is None:
+        compiled = _Ring is not None
+    h, w = grid.occ.shape
+    return (f"sonar: distance-field ray march on {grid.resolution:g} m cells ({w} x {h} = {w * h:,} cells), "
+            f"exact first hit at any heading, {noise.rays} rays per {noise.cone_deg:g} deg cone, "
+            f"surface normals to {180 / N_ORIENT:g} deg, rays followed to {params.max_range + REACH_MARGIN:g} m, "
+            f"{'C extension' if compiled else 'numpy (extension not built)'}")
+
+
+def resolution(grid, noise: SonarNoise, sonar: SonarParams | None = None, *, compiled: bool | None = None) -> dict:
+    """What ``describe`` says, as fields (the run log's header records these)."""
+    params = sonar if sonar is not None else SonarParams()
+    h, w = grid.occ.shape
+    return {"method": "distance-field march", "cell_m": grid.resolution, "cells": [w, h],
+            "rays_per_cone": noise.rays, "cone_deg": noise.cone_deg, "normal_deg": 180 / N_ORIENT,
+            "march_margin_cells": MARCH_MARGIN, "reach_m": params.max_range + REACH_MARGIN,
+            "compiled": bool(_Ring is not None if compiled is None else compiled)}
+
+
 class SonarModel:
     """Reads the 16 sonars at a pose. ``ideal=True``: no noise, no dropouts, no specular loss.
 
     grid: OccupancyGrid; noise: SonarNoise; rng: numpy Generator (seeded by the caller);
-    sonar: SonarParams (range limits). The ray table is built on first use of a grid and cached.
-    compiled: use the C ring read (``_ring.c``) where it was built; False, or no extension, runs the
-    numpy path, which gives the same readings bit for bit.
+    sonar: SonarParams (range limits). Setup is the grid's clearance map and surface orientations
+    (both kept on the grid, so later models of the same grid cost nothing).
+    compiled: march in C (``_ring.c``) where it was built; False, or no extension, runs the numpy
+    path (``raycast.march``), which gives the same readings bit for bit, much more slowly.
 
-    Speed: everything that depends only on the heading (mount positions, ray bins) is tabulated per
-    heading bin (the heading is quantised to the table's 1 deg bins anyway; at the 0.26 m mount
-    radius that moves a transducer by at most 2 mm), and noise is drawn in blocks, so a read is a
-    couple of dozen numpy operations on 80-element arrays; with the C extension (``_ring.c``) it is
-    one loop over the same operations.
+    A ray j of sonar i starts at the mount position rotated by the heading and points along the
+    mount heading plus its offset in the cone, rotated the same way: both from cos and sin of the
+    heading computed once per read, so the C and numpy paths start from the same numbers.
     """
 
     _BLOCK = 1024  # rings of noise drawn at once
 
     def __init__(self, grid, noise: SonarNoise | None = None, rng: np.random.Generator | None = None,
-                 sonar: SonarParams | None = None, *, ideal: bool = False, n_bins: int = 360,
-                 compiled: bool = True):
+                 sonar: SonarParams | None = None, *, ideal: bool = False, compiled: bool = True):
         self.grid = grid
         self.noise = noise if noise is not None else SonarNoise()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.params = sonar if sonar is not None else SonarParams()
         self.ideal = bool(ideal)
-        tb = ray_table(grid, n_bins=n_bins, max_range=self.params.max_range)
-        self.table = tb
-        nb = tb.n_bins
-        self._nb = nb
-        self._per_rad = nb / (2.0 * math.pi)
         self._n = n = len(SONAR_POSES)
         k = self.noise.rays
         self._k = k
         cone = math.radians(self.noise.cone_deg)
         offsets = [cone * ((j + 0.5) / k - 0.5) for j in range(k)]
-        # Ray order: ray j of sonar i at index i * k + j, so each cone's minimum is over one contiguous
-        # block of k (np.minimum.reduceat on the flat array costs about half a reduction over an axis).
-        mx = np.array([SONAR_POSES[i][0] for i in range(n) for _ in offsets])
-        my = np.array([SONAR_POSES[i][1] for i in range(n) for _ in offsets])
-        rel = np.array([int(round((SONAR_POSES[i][2] + off) * self._per_rad)) for i in range(n) for off in offsets])
-        self._starts = np.arange(0, n * k, k)
-        hb = np.arange(nb)[:, None]
-        th = 2.0 * math.pi * hb / nb
         res = grid.resolution
-        # Mount positions in cells, rotated by each heading bin: (nb, 80).
-        self._mfx = (np.cos(th) * mx - np.sin(th) * my) / res
-        self._mfy = (np.sin(th) * mx + np.cos(th) * my) / res
-        bins = (rel[None, :] + hb) % nb
-        self._boff = bins * tb.n_cells
-        self._b16 = bins * N_NORMALS
-        self._bins = bins
-        cos_spec = None if (self.ideal or self.noise.specular_deg >= 90.0) else math.cos(math.radians(self.noise.specular_deg))
-        self._gx, self._gy, self._gextra = tb.gains(cos_spec)
-        self._w = tb.width
-        self._ox = grid.origin[0]
-        self._oy = grid.origin[1]
+        self._res = res
+        # Ray order: ray j of sonar i at index i * k + j, so each cone is one contiguous block of k.
+        self._mx = np.array([SONAR_POSES[i][0] / res for i in range(n) for _ in offsets])  # cells, robot frame
+        self._my = np.array([SONAR_POSES[i][1] / res for i in range(n) for _ in offsets])
+        self._dx = np.array([math.cos(SONAR_POSES[i][2] + off) for i in range(n) for off in offsets])
+        self._dy = np.array([math.sin(SONAR_POSES[i][2] + off) for i in range(n) for off in offsets])
+        self._starts = np.arange(0, n * k, k)
+        self._field = grid.clearance_map.ravel()
+        self._codes = grid.normal_codes.ravel()
+        self._ntab = code_normals()
+        h, w = grid.occ.shape
+        self._w, self._h = w, h
+        self._ox, self._oy = grid.origin
         self._inv = 1.0 / res
         self._lo = float(self.params.min_range)
         self._hi = float(self.params.max_range)
-        # Keep every sonar origin inside the grid: the robot centre must be this far from the edges.
-        reach = max(math.hypot(x, y) for x, y, _ in SONAR_POSES) + 2 * res
-        x0, x1, y0, y1 = grid.extent
-        self._safe = (x0 + reach, x1 - reach, y0 + reach, y1 - reach)
+        self._reach = (self._hi + REACH_MARGIN) / res  # cells
+        self._cos_spec = (-1.0 if (self.ideal or self.noise.specular_deg >= 90.0)
+                          else math.cos(math.radians(self.noise.specular_deg)))
         self._noise = np.zeros((0, n))
         self._next = 0
-        self._ring = self._compiled_ring() if (compiled and _Ring is not None) else None
-
-    def _compiled_ring(self):
-        tb = self.table
-        mf = np.ascontiguousarray(np.stack([self._mfx, self._mfy], axis=1))
-        boff = np.ascontiguousarray(np.stack([self._boff, self._b16], axis=1), dtype=np.int64)
-        gains = np.ascontiguousarray(np.stack([self._gx, self._gy, self._gextra]))
-        h, w = self.grid.occ.shape
-        return _Ring(mf, boff, tb.codes, np.ascontiguousarray(tb.decode_t), np.ascontiguousarray(tb.decode_k, dtype=np.int64),
-                     gains, self._nb, self._k, self._n, w, h, self._lo, self._hi)
+        self._ring = None
+        if compiled and _Ring is not None:
+            geom = np.ascontiguousarray(np.stack([self._mx, self._my, self._dx, self._dy]))
+            self._ring = _Ring(self._field, self._codes, self._ntab, geom, w, h, k, n, res, self._reach,
+                               self._lo, self._hi, self._cos_spec, STEP_BIAS)
 
     @property
     def compiled(self) -> bool:
         """True when reads run through the C extension."""
         return self._ring is not None
 
-    @property
-    def n_bins(self) -> int:
-        return self._nb
+    def describe(self) -> str:
+        """One line: the resolution this model simulates at (see ``describe``)."""
+        return describe(self.grid, self.noise, self.params, compiled=self.compiled)
+
+    def resolution(self) -> dict:
+        return resolution(self.grid, self.noise, self.params, compiled=self.compiled)
 
     def _noise_row(self) -> np.ndarray:
         if self._next >= len(self._noise):
@@ -149,37 +163,29 @@ class SonarModel:
             out[self.rng.random(out.shape) < nz.dropout] = np.inf
         return out
 
+    def _ray_ranges(self, px, py, ct, st) -> np.ndarray:
+        """Per-ray ranges (m, inf = no echo) for robot centres (px, py) in cells and heading cos/sin
+        (scalars, or (N, 1) columns): shape (80,) or (N, 80). The numpy form of ``cone()`` in _ring.c."""
+        ox = px + (ct * self._mx - st * self._my)
+        oy = py + (st * self._mx + ct * self._my)
+        ux = ct * self._dx - st * self._dy
+        uy = st * self._dx + ct * self._dy
+        shape = ox.shape
+        ux, uy = np.broadcast_to(ux, shape), np.broadcast_to(uy, shape)
+        t, cell = march(self._field, self._w, self._h, self._inv, self._reach, ox, oy, ux, uy)
+        t = t * self._res
+        if self._cos_spec >= 0.0:
+            hit = np.flatnonzero((cell >= 0) & (t > 0.0))
+            q = self._codes[cell[hit]]
+            u_x, u_y = ux.ravel()[hit], uy.ravel()[hit]
+            lost = (q != NO_NORMAL) & (np.abs(self._ntab[0, q] * u_x + self._ntab[1, q] * u_y) < self._cos_spec)
+            t[hit[lost]] = np.inf
+        return t.reshape(shape)
+
     def rays(self, pose: Pose) -> np.ndarray:
         """Per-ray ranges (m, inf = no echo), shape (rays, 16): ray j of sonar i at [j, i]."""
-        hb = int(round(pose.theta * self._per_rad)) % self._nb
-        x0, x1, y0, y1 = self._safe
-        fx = self._mfx[hb] + (pose.x - self._ox) * self._inv
-        fy = self._mfy[hb] + (pose.y - self._oy) * self._inv
-        if not (x0 <= pose.x <= x1 and y0 <= pose.y <= y1):
-            return self._rays_clipped(fx, fy, hb)
-        ix = fx.astype(np.intp)
-        iy = fy.astype(np.intp)
-        tb = self.table
-        code = tb.codes[iy * self._w + ix + self._boff[hb]]
-        gi = tb.decode_k[code] + self._b16[hb]
-        fx -= ix
-        fy -= iy
-        t = tb.decode_t[code] + self._gx[gi] * fx + self._gy[gi] * fy + self._gextra[gi]
-        return t.reshape(self._n, self._k).T
-
-    def _rays_clipped(self, fx, fy, hb) -> np.ndarray:
-        # Near or beyond the grid's edge: origins off the grid see nothing (the world is empty there).
-        h, w = self.grid.occ.shape
-        inside = (fx >= 0) & (fx < w) & (fy >= 0) & (fy < h)
-        t = np.full(fx.shape, np.inf)
-        if inside.any():
-            tb = self.table
-            fxi, fyi = fx[inside], fy[inside]
-            ix, iy = fxi.astype(np.intp), fyi.astype(np.intp)
-            code = tb.codes[iy * self._w + ix + self._boff[hb][inside]]
-            gi = tb.decode_k[code] + self._b16[hb][inside]
-            t[inside] = (tb.decode_t[code] + self._gx[gi] * (fxi - ix) + self._gy[gi] * (fyi - iy)
-                         + self._gextra[gi])
+        t = self._ray_ranges((pose.x - self._ox) * self._inv, (pose.y - self._oy) * self._inv,
+                             math.cos(pose.theta), math.sin(pose.theta))
         return t.reshape(self._n, self._k).T
 
     def read_list(self, pose: Pose) -> list[float]:
@@ -187,69 +193,38 @@ class SonarModel:
         ring = self._ring
         if ring is None:
             return self.read(pose).tolist()
-        return ring.read(int(round(pose.theta * self._per_rad)) % self._nb, (pose.x - self._ox) * self._inv,
-                         (pose.y - self._oy) * self._inv, None if self.ideal else self._noise_row())
+        return ring.read((pose.x - self._ox) * self._inv, (pose.y - self._oy) * self._inv,
+                         math.cos(pose.theta), math.sin(pose.theta), None if self.ideal else self._noise_row())
 
     def read(self, pose: Pose) -> np.ndarray:
         """The 16 readings (m) at ``pose``, in sonar order, within [min_range, max_range]."""
         if self._ring is not None:
             return np.array(self.read_list(pose))
-        hb = int(round(pose.theta * self._per_rad)) % self._nb
-        x0, x1, y0, y1 = self._safe
-        if x0 <= pose.x <= x1 and y0 <= pose.y <= y1:
-            # rays() inlined: this is the simulation's innermost call, ~30 numpy calls on 80 elements
-            # where each call's overhead outweighs its work. So: in-place operations, the table code
-            # widened to intp once (a gather with a uint16 index costs about 4x one with intp, and the
-            # code indexes two tables), and the same float operations in the same order as rays().
-            fx = self._mfx[hb] + (pose.x - self._ox) * self._inv
-            fy = self._mfy[hb] + (pose.y - self._oy) * self._inv
-            ix = fx.astype(np.intp)
-            iy = fy.astype(np.intp)
-            fx -= ix  # sub-cell fractions
-            fy -= iy
-            iy *= self._w  # iy becomes the flat table index iy * width + ix + bin offset
-            iy += ix
-            iy += self._boff[hb]
-            tb = self.table
-            code = tb.codes[iy].astype(np.intp)
-            gi = tb.decode_k[code]
-            gi += self._b16[hb]
-            t = tb.decode_t[code]
-            g = self._gx[gi]
-            g *= fx
-            t += g
-            g = self._gy[gi]
-            g *= fy
-            t += g
-            t += self._gextra[gi]
-            r = np.minimum.reduceat(t, self._starts)
-        else:
-            r = np.minimum.reduce(self.rays(pose), axis=0)
+        t = self._ray_ranges((pose.x - self._ox) * self._inv, (pose.y - self._oy) * self._inv,
+                             math.cos(pose.theta), math.sin(pose.theta))
+        r = np.minimum.reduceat(t, self._starts)
         if not self.ideal:
             r += self._noise_row()
         return _clip(r, self._lo, self._hi, out=r)
 
     def read_many(self, poses: np.ndarray) -> np.ndarray:
-        """Readings for many poses at once (vectorised): poses (N, 3) [x, y, theta] -> (N, 16), m.
+        """Readings for many poses at once: poses (N, 3) [x, y, theta] (m, rad) -> (N, 16), m.
 
-        All sonar origins must lie inside the grid.
+        The batched read for localisation: one call, one C loop over every ray. Noise (unless
+        ideal) is drawn afresh for the N rings.
         """
-        poses = np.asarray(poses, dtype=float)
-        hb = np.rint(poses[:, 2] * self._per_rad).astype(np.intp) % self._nb
-        fx = self._mfx[hb] + ((poses[:, 0] - self._ox) * self._inv)[:, None]
-        fy = self._mfy[hb] + ((poses[:, 1] - self._oy) * self._inv)[:, None]
-        ix = fx.astype(np.intp)
-        iy = fy.astype(np.intp)
-        tb = self.table
-        code = tb.codes[iy * self._w + ix + self._boff[hb]].astype(np.intp)  # see read(): faster gathers
-        gi = tb.decode_k[code] + self._b16[hb]
-        t = tb.decode_t[code] + self._gx[gi] * (fx - ix) + self._gy[gi] * (fy - iy) + self._gextra[gi]
-        # each cone's minimum: elementwise over its k rays (strided columns); .min(axis=2) over the
-        # short last axis is several times slower
-        t = t.reshape(len(poses), self._n, self._k)
-        r = t[:, :, 0].copy()
-        for j in range(1, self._k):
-            np.minimum(r, t[:, :, j], out=r)
-        if not self.ideal:
-            r += self._draw(len(poses))
-        return np.clip(r, self._lo, self._hi)
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        px = (poses[:, 0] - self._ox) * self._inv
+        py = (poses[:, 1] - self._oy) * self._inv
+        ct = np.cos(poses[:, 2])
+        st = np.sin(poses[:, 2])
+        noise = None if self.ideal else self._draw(len(poses))
+        if self._ring is not None:
+            out = np.empty((len(poses), self._n))
+            self._ring.read_many(np.ascontiguousarray(px), np.ascontiguousarray(py), ct, st, noise, out)
+            return out
+        t = self._ray_ranges(px[:, None], py[:, None], ct[:, None], st[:, None])
+        r = np.minimum.reduceat(t, self._starts, axis=1)
+        if noise is not None:
+            r += noise
+        return _clip(r, self._lo, self._hi, out=r)
