@@ -1,10 +1,11 @@
 """Build of the optional C extensions; everything else is in pyproject.toml.
 
-difnav_cli/sim/_ring.c (the sonar ring read) and difnav_cli/navigator/_search.c (the planners' grid
-search). optional=True: without a C compiler the install still succeeds and the simulator and the
-planners use their numpy/Python paths (the same results: the sonar ~3x slower per ring, the search
-much slower). -ffp-contract=off keeps the compiler from fusing a
-multiply and an add, which would change the last bit and break equality with the numpy path.
+difnav_cli/sim/_ring.c (the sonar ray march and the exact distance transform of the simulator) and
+difnav_cli/navigator/_search.c (the planners' grid search). optional=True: without a C compiler the
+install still succeeds and the simulator and the planners use their numpy/Python paths (the same
+results: the sonar ~100x slower per ring, the search much slower). -ffp-contract=off keeps the
+compiler from fusing a multiply and an add, which would change the last bit and break equality with
+the numpy path.
 """
 
 import sys

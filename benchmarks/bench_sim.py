@@ -2,7 +2,7 @@
 
 Prints steps per second (target >= 10,000), the simulated/real time ratio, and peak memory (MB), with
 the sonar's compiled ring read (difnav_cli/sim/_ring.c) if it was built, then the same episodes on
-the numpy path, so the two figures come from one run.
+the numpy path (a few episodes: it is ~100x slower per ring), so the two figures come from one run.
 Usage: python benchmarks/bench_sim.py [--seeds N] [--world W]
 """
 
@@ -31,7 +31,7 @@ def main() -> None:
     world = load_world(args.world)
     rb = load_rulebase(ROOT / "rules" / "paper.yaml")
     t_build = time.perf_counter()
-    Simulation.create(world, rb, seed=0, keep_samples=False)  # builds/caches per-world tables
+    Simulation.create(world, rb, seed=0, keep_samples=False)  # the grid's EDT and surface orientations
     t_build = time.perf_counter() - t_build
     compiled = sonar_model._Ring is not None
     steps, wall, simulated = episodes(world, rb, args.seeds)
@@ -42,13 +42,13 @@ def main() -> None:
     print(f"  steps/s            {rate:10.0f}   (target >= 10000)")
     print(f"  per step           {1e6 / rate:10.1f} us")
     print(f"  simulated/real     {simulated / wall:10.0f} x")
-    print(f"  first-episode setup {t_build * 1e3:9.1f} ms")
+    print(f"  first-episode setup {t_build * 1e3:9.1f} ms  (target <= 300, no disk cache)")
     print(f"  peak memory        {peak:10.1f} MB  (target <= 200)")
     if compiled:
         sonar_model._Ring = None
-        steps, wall, _ = episodes(world, rb, args.seeds)
-        print(f"  steps/s, numpy ring {steps / wall:9.0f}   (the same episodes without the extension: "
-              f"{rate / (steps / wall):.2f}x slower)")
+        steps, wall, _ = episodes(world, rb, 1)
+        print(f"  steps/s, numpy ring {steps / wall:9.0f}   (one episode without the extension: "
+              f"{rate / (steps / wall):.1f}x slower)")
 
 
 def episodes(world, rb, seeds: int) -> tuple[int, float, float]:

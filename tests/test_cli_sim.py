@@ -172,3 +172,20 @@ def test_sonar_noise_flags_override_the_world(tmp_path):
     assert all(r == 5.0 for s in rl.steps for r in s["sonar"])
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--dropout", "1.5"])
     assert res.exit_code == 2
+
+
+def test_the_log_header_records_the_sonar_model_resolution(tmp_path):
+    # no silent degradation: the cell size and cone sampling the run was simulated at are in the log
+    from difnav_cli.sim.world import load_world
+
+    w = load_world(TINY)
+    log = tmp_path / "run.jsonl"
+    res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live", "--max-time", "1", "--log", str(log)])
+    assert res.exit_code in (0, 4), res.output
+    model = read_log(log).header["sonar_model"]
+    hgt, wid = w.grid.occ.shape
+    assert model["cell_m"] == w.grid.resolution and model["cells"] == [wid, hgt]
+    assert model["rays_per_cone"] == w.sonar.rays and model["cone_deg"] == w.sonar.cone_deg
+    assert model["march_margin_cells"] > 0 and model["reach_m"] > 5.0
+    assert f"{w.grid.resolution:g} m cells" in model["description"]
+    assert f"{w.sonar.rays} rays per {w.sonar.cone_deg:g} deg cone" in model["description"]

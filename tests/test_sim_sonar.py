@@ -44,7 +44,7 @@ def test_ideal_ring_matches_closed_form(corridor, pose):
     sm = SonarModel(corridor, SonarNoise(), np.random.default_rng(0), ideal=True)
     got = sm.read(pose)
     for i in range(16):
-        assert got[i] == pytest.approx(cone_closed_form(pose, i), abs=0.004), i
+        assert got[i] == pytest.approx(cone_closed_form(pose, i), abs=1e-9), i  # walls on cell faces: exact
 
 
 def test_side_sonar_in_corridor_centre(corridor):
@@ -52,7 +52,7 @@ def test_side_sonar_in_corridor_centre(corridor):
     r = sm.read(Pose(5.0, 0.0, 0.0))
     # sonars 0 / 7 sit at y = +-0.136 m looking straight at the walls 1 m away; the 5-ray cone's
     # central ray is the shortest
-    assert r[0] == pytest.approx(0.864, abs=0.002)
+    assert r[0] == pytest.approx(0.864, abs=1e-9)
     assert r[7] == pytest.approx(r[0], abs=1e-9)
 
 
@@ -113,3 +113,28 @@ def test_edge_of_the_grid_reads_no_echo():
     sm = SonarModel(g, ideal=True)
     r = sm.read(Pose(0.05, 1.5, 0.0))  # the rear sonars' origins are off the grid
     assert r[12] == 5.0 and r[3] == pytest.approx(2.0 - 0.05 - 0.166, abs=0.02)
+
+
+def test_describe_names_the_resolution(corridor):
+    nz = SonarNoise(rays=3, cone_deg=20.0)
+    sm = SonarModel(corridor, nz, sonar=SonarParams(min_range=0.1, max_range=4.0))
+    line = sm.describe()
+    h, w = corridor.occ.shape
+    assert "\n" not in line and "0.05 m cells" in line and f"{w * h:,} cells" in line
+    assert "3 rays per 20 deg cone" in line and "to 4.25 m" in line
+    assert ("C extension" in line) == sm.compiled
+    fields = sm.resolution()
+    assert fields["cells"] == [w, h] and fields["rays_per_cone"] == 3 and fields["description"] == line
+
+
+def test_any_heading_is_its_own_reading(corridor):
+    # no heading bins: turning by a tenth of a degree moves the diagonal sonars' readings (the
+    # walls are 1 m off, so 0.1 deg moves a 30-60 deg ray's hit by millimetres), in the closed form too
+    sm = SonarModel(corridor, ideal=True)
+    a = Pose(5.0, 0.0, math.radians(10.0))
+    b = Pose(5.0, 0.0, math.radians(10.1))
+    ra, rb = sm.read(a), sm.read(b)
+    for i in (1, 2, 5, 6):
+        assert ra[i] != rb[i]
+        assert ra[i] == pytest.approx(cone_closed_form(a, i), abs=1e-9)
+        assert rb[i] == pytest.approx(cone_closed_form(b, i), abs=1e-9)

@@ -65,7 +65,8 @@ def sim(
     try:
         if writer:
             writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
-                          ideal_sonar=ideal_sonar, sonar_noise=w.sonar.__dict__, fusion=fusion or rb.fusion.type, period=simulation.period,
+                          ideal_sonar=ideal_sonar, sonar_noise=w.sonar.__dict__,
+                          sonar_model=simulation.sonar.resolution(), fusion=fusion or rb.fusion.type, period=simulation.period,
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
                           max_time=simulation.max_time, controllers=list(simulation.cycle.names))
         wall0 = time.monotonic()

@@ -82,7 +82,7 @@ class Simulation:
             from difnav_cli.config.rulebase import default_fusion_spec
             rulebase = replace(rulebase, fusion=default_fusion_spec(fusion))
         rng = np.random.default_rng(seed)
-        world.blocked.clearance_map  # the distance transform is per-world setup, like the sonar's ray table
+        world.blocked.clearance_map  # per-world setup: the collision check's distance transform (the sonar's is grid's)
         cycle = ControlCycle.from_rulebase(rulebase)
         sonar = SonarModel(world.grid, world.sonar, rng, sonar=rulebase.sonar, ideal=ideal_sonar)
         body = RobotBody(world.start, rulebase.robot)

@@ -68,10 +68,10 @@ def describe(grid, noise: SonarNoise, sonar: SonarParams | None = None, *, compi
 
 
 def resolution(grid, noise: SonarNoise, sonar: SonarParams | None = None, *, compiled: bool | None = None) -> dict:
-    """What ``describe`` says, as fields (the run log's header records these)."""
+    """What ``describe`` says, as fields, the line itself included (the run log's header records these)."""
     params = sonar if sonar is not None else SonarParams()
     h, w = grid.occ.shape
-    return {"method": "distance-field march", "cell_m": grid.resolution, "cells": [w, h],
+    return {"description": describe(grid, noise, params, compiled=compiled), "method": "distance-field march", "cell_m": grid.resolution, "cells": [w, h],
             "rays_per_cone": noise.rays, "cone_deg": noise.cone_deg, "normal_deg": 180 / N_ORIENT,
             "march_margin_cells": MARCH_MARGIN, "reach_m": params.max_range + REACH_MARGIN,
             "compiled": bool(_Ring is not None if compiled is None else compiled)}
