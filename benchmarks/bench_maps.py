@@ -4,7 +4,8 @@ Maps, each measured in its own process (so each peak memory is that map's alone)
   building   a generated 100 m x 100 m building, rooms and corridors, 0.05 m cells (4 M cells)
   office     worlds/office.yaml (the paper's experiment)
   amroffice  ARIA's AMROffice.map, read from ../shared/maps/ beside the repository when it is there
-             (skipped otherwise): its LINES and DATA sections rasterised on 0.05 m cells
+             (skipped otherwise), loaded as a world by difnav's .map reader (0.05 m cells); the loop
+             drives from the map's home toward a point 10 m north-east of it
 Per map: the sonar's setup (distance transform + surface orientations + model), the peak resident
 memory of the process, the whole simulation loop's steps/s (building, office), the batched read
 (1,000 poses x 16 sonars x 5 rays a call), and the largest error of 10,000 random rays against the
@@ -82,35 +83,6 @@ def building() -> OccupancyGrid:
     return OccupancyGrid(RES, g.origin, occ)
 
 
-def amroffice(path: Path) -> OccupancyGrid:
-    """An ARIA .map's LINES (wall segments) and DATA (laser points) on RES cells (mm in the file)."""
-    lines, points, section = [], [], None
-    with open(path, encoding="latin-1") as f:
-        for raw in f:
-            s = raw.split()
-            if not s:
-                continue
-            if s[0] in ("LINES", "DATA"):
-                section = s[0]
-                continue
-            if section == "LINES" and len(s) == 4:
-                lines.append([float(v) / 1000.0 for v in s])
-            elif section == "DATA" and len(s) == 2:
-                points.append([float(v) / 1000.0 for v in s])
-    pts = np.array(points)
-    segs = np.array(lines)
-    x0 = min(pts[:, 0].min(), segs[:, [0, 2]].min()) - 0.5
-    x1 = max(pts[:, 0].max(), segs[:, [0, 2]].max()) + 0.5
-    y0 = min(pts[:, 1].min(), segs[:, [1, 3]].min()) - 0.5
-    y1 = max(pts[:, 1].max(), segs[:, [1, 3]].max()) + 0.5
-    g = rasterise(RES, (x0, y0, x1, y1), segments=[(*s, 0.0) for s in segs])
-    occ = g.occ.copy()
-    ix = np.floor((pts[:, 0] - g.origin[0]) / RES).astype(int)
-    iy = np.floor((pts[:, 1] - g.origin[1]) / RES).astype(int)
-    occ[iy, ix] = True
-    return OccupancyGrid(RES, g.origin, occ)
-
-
 def free_poses(g: OccupancyGrid, n: int, rng, clearance: float = 0.3) -> np.ndarray:
     """n poses (x, y, theta) at least ``clearance`` from any obstacle, on the grid."""
     x0, x1, y0, y1 = g.extent
@@ -176,7 +148,8 @@ def one(name: str, amr: Path) -> None:
     elif name == "building":
         g = building()
     else:
-        g = amroffice(amr)
+        world = load_world(amr)
+        g = world.grid
     made = time.perf_counter() - t0
     noise = world.sonar if world is not None else SonarNoise()
     t0 = time.perf_counter()
@@ -202,6 +175,11 @@ def one(name: str, amr: Path) -> None:
         steps, rate = loop(world, seeds=2, max_time=60.0)
     elif name == "office":
         steps, rate = loop(world, seeds=3)
+    else:
+        from dataclasses import replace
+        s = world.start
+        world = replace(world, goal=(s.x + 7.0, s.y + 7.0), time_limit=60.0)
+        steps, rate = loop(world, seeds=2)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     h, w = g.shape
     t_setup, t_peak, t_rate = TARGETS[name]
@@ -210,7 +188,8 @@ def one(name: str, amr: Path) -> None:
           f"target <= {t_setup:g} s: {setup / t_setup:.2f} of it)")
     print(f"  {name} peak memory     {peak:8.1f} MB" + (f"  (target <= {t_peak:g}: {peak / t_peak:.2f} of it)" if t_peak else ""))
     if rate is not None:
-        print(f"  {name} loop            {rate:8.0f} steps/s ({steps} steps; target >= {t_rate:g}: {rate / t_rate:.2f}x)")
+        target = f"target >= {t_rate:g}: {rate / t_rate:.2f}x" if t_rate else "no target"
+        print(f"  {name} loop            {rate:8.0f} steps/s ({steps} steps; {target})")
     print(f"  {name} batched read    {best * 1e3:8.1f} ms   (1000 poses x 16 x {noise.rays} rays = "
           f"{rays / best / 1e6:.1f} M rays/s; target <= 40 ms: {best / 0.040:.2f} of it)")
     print(f"  {name} accuracy        {err:8.2e} cells (largest error of 10,000 random rays, {hits} hits, "

@@ -114,3 +114,12 @@ def test_worlds_show_map_and_yaml():
     assert res.exit_code == 0 and "YAML world" in res.output and "goal: (" in res.output
     res = runner.invoke(app, ["worlds", "show", str(DATA / "nothing.map")])
     assert res.exit_code == 2 and "no such file" in res.output
+
+
+def test_worlds_show_says_the_sonar_resolution():
+    # no silent degradation: the cell size and cone sampling the sonar is simulated at are shown
+    res = runner.invoke(app, ["worlds", "show", SMALL])
+    assert res.exit_code == 0, res.output
+    line = next(ln for ln in res.output.splitlines() if ln.strip().startswith("sonar:"))
+    assert "distance-field ray march on 0.05 m cells" in line and "5 rays per 30 deg cone" in line
+    assert "exact first hit at any heading" in line

@@ -79,6 +79,7 @@ def show(path: Path) -> list[str]:
     """The lines of ``worlds show``: size, grid, contents, start and goals of a world (YAML or .map)."""
     import math
 
+    from difnav_cli.sim.sonar_model import describe as describe_sonar
     from difnav_cli.sim.world import load_world
 
     world = load_world(path)
@@ -93,6 +94,7 @@ def show(path: Path) -> list[str]:
     out.append(f"  size: {b[2] - b[0]:.2f} x {b[3] - b[1]:.2f} m (x {b[0]:g} .. {b[2]:g}, y {b[1]:g} .. {b[3]:g})")
     out.append(f"  grid: {w} x {h} = {w * h} cells of {g.resolution:g} m, {int(g.occ.sum())} occupied"
                + ("" if world.blocked is g else f", {int(world.blocked.occ.sum())} blocked with the forbidden items"))
+    out.append(f"  {describe_sonar(g, world.sonar)}")  # the resolution the simulator's sonar works at
     amap = world.source
     if amap is not None:
         out.append(f"  lines: {len(amap.lines)}, points: {len(amap.points)}, boxes: {len(amap.boxes)}")

@@ -131,6 +131,7 @@ class OccupancyGrid:
         self.occ.setflags(write=False)
         self._clear: np.ndarray | None = None
         self._codes: np.ndarray | None = None
+        self._cache: dict = {}  # per-grid caches of derived grids (world.py), keyed by their parameters
 
     # -- geometry ------------------------------------------------------------------------------
     @property
