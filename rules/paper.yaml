@@ -5,6 +5,9 @@
 # Check it with `difnav rules check rules/paper.yaml`; see it with `difnav rules show rules/paper.yaml`.
 # Units: m, m^2, m/s, rad/s, s. Infinity is written `.inf` (YAML's own spelling).
 
+description: >-  # one line for `difnav rules list`
+  The paper's Tables 1 and 2 with the measured departures of docs/TUNING.md (the default).
+
 # Robot limits and body (SPEC §2). Every key is optional: a missing key takes the default shown.
 robot:
   v_max: 0.3            # m/s, > 0, at most 1.2 (the Pioneer's own top speed): navigation speed limit |v|

@@ -8,6 +8,9 @@
 #   difnav compare --worlds worlds/office.yaml --fusion dif --seeds 20 --rules rules/spec.yaml
 # Every key is explained in rules/paper.yaml.
 
+description: >-  # one line for `difnav rules list`
+  The same tables with every law as first written, before the departures (a baseline).
+
 # Robot limits and body (SPEC §2). Every key is optional: a missing key takes the default shown.
 robot:
   v_max: 0.3            # m/s, > 0, at most 1.2 (the Pioneer's own top speed): navigation speed limit |v|

@@ -90,7 +90,6 @@ def test_usage_errors_exit_2():
     r = run("check", "--format", "xml", PAPER)
     # the same one-line shape as every other usage error
     assert r.exit_code == 2 and r.stderr == "difnav: error: --format: expected text or json, but got 'xml'\n"
-    assert run("check").exit_code == 2
     assert run("eval", PAPER, "--d-min", "1").exit_code == 2
     r = run("eval", PAPER, "--d-min", "-1", "--d-l", "1", "--d-r", "1")
     assert r.exit_code == 2 and "expected a distance >= 0" in r.stderr

@@ -38,13 +38,18 @@ def cli_errors() -> Iterator[None]:
         raise typer.Exit(EXIT_USAGE)
 
 
-def default_rules_path() -> Path:
-    """rules/paper.yaml in the working directory, else the one beside the package (a source checkout)."""
-    here = Path("rules/paper.yaml")
-    if here.exists():
-        return here
-    beside = Path(__file__).resolve().parents[2] / "rules" / "paper.yaml"
-    return beside if beside.exists() else here
+def rules_file(given: Path | None) -> Path:
+    """--rules: an existing path, else a built-in by name (``paper``, ``spec.yaml``); None: the default."""
+    from difnav_cli.builtins import resolve_rules
+
+    return resolve_rules(given)
+
+
+def world_file(given: Path) -> Path:
+    """--world: an existing path (any suffix), else a built-in by name (``office``, ``office.yaml``)."""
+    from difnav_cli.builtins import resolve_world
+
+    return resolve_world(given)
 
 
 def stdout_is_terminal() -> bool:
@@ -85,3 +90,18 @@ def check_outputs(log: Path | None, plot: Path | None, *inputs: Path | None) -> 
     if log is not None and log.resolve() == plot.resolve():
         raise DifnavError(f"--log and --plot both name {plot}: one would overwrite the other", exit_code=EXIT_USAGE)
     return plot
+
+
+def print_builtins(kind: str) -> None:
+    """``worlds list`` / ``rules list``: one line per built-in, name and description, cut to the terminal."""
+    import shutil
+
+    from difnav_cli.builtins import KINDS, builtin_dir, list_builtins
+
+    items = list_builtins(kind)
+    width = shutil.get_terminal_size((100, 24)).columns
+    typer.echo(f"built-in {KINDS[kind]}s, usable by name ({builtin_dir(kind)}):")
+    pad = max((len(b.name) for b in items), default=0)
+    for b in items:
+        line = f"  {b.name:<{pad}}  {b.description}".rstrip()
+        typer.echo(line if len(line) <= width else line[:width - 3].rstrip() + "...")

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from difnav_cli.cli.common import cli_errors, default_rules_path
+from difnav_cli.cli.common import cli_errors, rules_file, world_file
 
 
 def register(app: typer.Typer) -> None:
@@ -68,6 +68,7 @@ def compare(
     with cli_errors():
         if not worlds:
             raise DifnavError("no world given: name world files with --worlds FILE or after the options", exit_code=2)
+        worlds = [world_file(w) for w in worlds]
         if not names:
             raise DifnavError(f"--fusion names no strategy (one or more of {', '.join(sorted(FUSIONS.names()))})",
                               exit_code=2)
@@ -79,7 +80,7 @@ def compare(
             twice = sorted({x for x in items if items.count(x) > 1})
             if twice:
                 raise DifnavError(f"{what} given more than once: {', '.join(twice)}", exit_code=2)
-        rules_path = rules or default_rules_path()
+        rules_path = rules_file(rules)
         if out is not None:
             from difnav_cli.compare import check_results_path
 

@@ -64,8 +64,10 @@ def emulate(
         host, port = ("127.0.0.1", 0) if pty else parse_listen(listen)
         w = None
         if world is not None:
+            from difnav_cli.cli.common import world_file
             from difnav_cli.sim.world import load_runnable_world
 
+            world = world_file(world)
             w = load_runnable_world(world, start=start, need_goal=False)
         elif start is not None:
             from difnav_cli.errors import DifnavError

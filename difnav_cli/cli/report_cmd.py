@@ -45,9 +45,10 @@ def report(
 
             plot_path = check_plot_path(plot)
         if world is not None:
+            from difnav_cli.cli.common import world_file
             from difnav_cli.sim.world import load_world
 
-            w = load_world(world)
+            w = load_world(world_file(world))
         rl = read_log(log)
         samples = []
         for s in rl.steps:

@@ -1,4 +1,4 @@
-"""``difnav rules``: check, show, eval and schema of rule bases (rules/*.yaml).
+"""``difnav rules``: check, show, eval, list and schema of rule bases (rules/*.yaml).
 
 Thin typer commands over library functions (config.lint.lint_file, config.rulebase.load_rulebase,
 fuzzy.Supervisor, config.schema.rulebase_schema). Only this layer prints and picks exit codes:
@@ -14,19 +14,21 @@ from typing import List, Optional
 
 import typer
 
-from difnav_cli.cli.common import cli_errors
+from difnav_cli.cli.common import cli_errors, rules_file
 from difnav_cli.config.diagnostics import Diagnostic
 from difnav_cli.errors import DifnavError
 
 
 def check(files: List[Path], strict: bool = False, fmt: str = "text") -> int:
-    """Lint ``files``; print the diagnostics; return the exit code (0 / 1 / 2)."""
+    """Lint ``files`` (paths, or built-in names); print the diagnostics; return the exit code (0 / 1 / 2)."""
+    from difnav_cli.builtins import resolve
     from difnav_cli.config.lint import lint_file
 
     every: list[Diagnostic] = []
     io_error = False
     for path in files:
         try:
+            path = resolve("rules", path)
             diags = lint_file(path)
         except DifnavError as exc:
             io_error = True
@@ -292,7 +294,7 @@ def register(app: typer.Typer) -> None:
 
     @rules.command("check")
     def check_cmd(
-        files: List[Path] = typer.Argument(..., help="Rule-base files to check.", show_default=False),
+        files: Optional[List[Path]] = typer.Argument(None, help="Rule-base files or built-in names (default: the default rule base, paper).", show_default=False),
         strict: bool = typer.Option(False, "--strict", help="Warnings fail too (exit 1)."),
         fmt: str = typer.Option("text", "--format", help="Output: text (one line per diagnostic) or json."),
     ) -> None:
@@ -300,17 +302,21 @@ def register(app: typer.Typer) -> None:
         with cli_errors():
             if fmt not in ("text", "json"):
                 raise DifnavError(f"--format: expected text or json, but got '{fmt}'", exit_code=2)
+            if not files:
+                files = [rules_file(None)]
+                if fmt == "text":
+                    typer.echo(f"no file given: checking the default rule base, {files[0]}", err=True)
         raise typer.Exit(check(files, strict=strict, fmt=fmt))
 
     @rules.command("show")
-    def show_cmd(file: Path = typer.Argument(..., help="Rule-base file.", show_default=False)) -> None:
+    def show_cmd(file: Path = typer.Argument(..., help="Rule-base file or built-in name (paper, spec).", show_default=False)) -> None:
         """Show the membership functions and the rule tables, shaped like the paper's Tables 1 and 2."""
         with cli_errors():
-            show(file)
+            show(rules_file(file))
 
     @rules.command("eval")
     def eval_cmd(
-        file: Path = typer.Argument(..., help="Rule-base file.", show_default=False),
+        file: Path = typer.Argument(..., help="Rule-base file or built-in name (paper, spec).", show_default=False),
         d_min: float = typer.Option(..., "--d-min", help="Least frontal sonar distance (m).", show_default=False),
         d_l: float = typer.Option(..., "--d-l", help="Left side distance (m).", show_default=False),
         d_r: float = typer.Option(..., "--d-r", help="Right side distance (m).", show_default=False),
@@ -328,6 +334,7 @@ def register(app: typer.Typer) -> None:
         """
         with cli_errors():
             check_fusion_options(do_fuse, propose, pose, goal, steps)
+            file = rules_file(file)
             if do_fuse:
                 result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps or 1)
             else:
@@ -338,6 +345,13 @@ def register(app: typer.Typer) -> None:
                 _show_eval(result, file)
                 if "fused" in result:
                     _show_fuse(result)
+
+    @rules.command("list")
+    def list_cmd() -> None:
+        """List the built-in rule bases (usable by name: --rules spec) with their descriptions."""
+        from difnav_cli.cli.common import print_builtins
+
+        print_builtins("rules")
 
     @rules.command("schema")
     def schema_cmd() -> None:

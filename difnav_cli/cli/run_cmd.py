@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import check_outputs, cli_errors, default_rules_path, err_console, finite
+from difnav_cli.cli.common import check_outputs, cli_errors, err_console, finite, rules_file
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
@@ -82,7 +82,7 @@ def run(
         if host_baud is not None and host_baud not in p2os.HOSTBAUD_RATES.values():
             raise DifnavError(f"--host-baud expects one of {sorted(p2os.HOSTBAUD_RATES.values())}, "
                               f"but got {host_baud}", exit_code=2)
-        rules_path = rules or default_rules_path()
+        rules_path = rules_file(rules)
         plot = check_outputs(log, plot, rules_path)
         rb = load_rulebase(rules_path)
         if fusion is not None and fusion != rb.fusion.type:

@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import check_outputs, cli_errors, default_rules_path, finite
+from difnav_cli.cli.common import check_outputs, cli_errors, finite, rules_file, world_file
 from difnav_cli.cli.live import LiveView, summary_table
 from difnav_cli.signals import StopSignals
 
@@ -50,7 +50,8 @@ def sim(
 
     console = Console(highlight=False)
     with cli_errors():
-        rules_path = rules or default_rules_path()
+        rules_path = rules_file(rules)
+        world = world_file(world)
         plot = check_outputs(log, plot, world, rules_path)
         rb = load_rulebase(rules_path)
         w = load_runnable_world(world, rb.robot.radius, goal=goal, start=start)

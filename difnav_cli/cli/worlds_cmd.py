@@ -1,4 +1,4 @@
-"""``difnav worlds``: check, show and schema of simulation worlds (worlds/*.yaml).
+"""``difnav worlds``: check, list and schema of simulation worlds (worlds/*.yaml).
 
 Thin typer commands over library functions (sim.world.load_world / check_world, world_schema).
 Exit codes: 0 clean, 1 invalid world (errors), 2 usage or I/O error.
@@ -23,6 +23,7 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = No
     ``goal``'s); ``start`` (X,Y,DEG) replaces the world's start; return 0 / 1 / 2."""
     from dataclasses import replace
 
+    from difnav_cli.builtins import resolve_world
     from difnav_cli.sim.goals import check_goals, parse_start
     from difnav_cli.sim.world import check_world, load_world
 
@@ -30,6 +31,7 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = No
     n_err = 0
     for path in files:
         try:
+            path = resolve_world(path)
             world = load_world(path)
             if start is not None:
                 world = replace(world, start=parse_start(start), marks={**world.marks, "start": (0, 0)})
@@ -79,9 +81,11 @@ def show(path: Path) -> list[str]:
     """The lines of ``worlds show``: size, grid, contents, start and goals of a world (YAML or .map)."""
     import math
 
+    from difnav_cli.builtins import resolve_world
     from difnav_cli.sim.sonar_model import describe as describe_sonar
     from difnav_cli.sim.world import load_world
 
+    path = resolve_world(path)
     world = load_world(path)
     g = world.grid
     h, w = g.shape
@@ -178,13 +182,13 @@ def world_schema() -> dict:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``difnav worlds check|show|schema`` to the root app."""
-    worlds = typer.Typer(help="Check and describe simulation worlds (worlds/*.yaml, ARIA .map files) and print the YAML JSON Schema.",
+    """Add ``difnav worlds check|show|list|schema`` to the root app."""
+    worlds = typer.Typer(help="Check, describe and list simulation worlds (worlds/*.yaml, ARIA .map files) and print the YAML JSON Schema.",
                          no_args_is_help=True)
 
     @worlds.command("check")
     def _check(
-        files: List[Path] = typer.Argument(..., metavar="FILE", help="World files to check.", show_default=False),
+        files: List[Path] = typer.Argument(..., metavar="FILE", help="World files or built-in names (office, ...) to check.", show_default=False),
         radius: float = typer.Option(ROBOT_RADIUS, "--radius", min=0.0, help="Robot radius (m) for clearance and paths."),
         goal: Optional[str] = typer.Option(None, "--goal", help="Check only this goal: a name (any letter case) or X,Y (m)."),
         start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) instead of the world's."),
@@ -194,7 +198,7 @@ def register(app: typer.Typer) -> None:
 
     @worlds.command("show")
     def _show(
-        file: Path = typer.Argument(..., metavar="FILE", help="World file (YAML or ARIA .map).", show_default=False),
+        file: Path = typer.Argument(..., metavar="FILE", help="World file (YAML or ARIA .map) or built-in name.", show_default=False),
     ) -> None:
         """Describe a world: size in m, grid cells and resolution, lines, points, boxes, forbidden items, start and named goals."""
         from difnav_cli.cli.common import cli_errors
@@ -203,6 +207,13 @@ def register(app: typer.Typer) -> None:
             lines = show(file)
         for line in lines:
             typer.echo(line)
+
+    @worlds.command("list")
+    def _list() -> None:
+        """List the built-in worlds (usable by name: --world office) with their descriptions."""
+        from difnav_cli.cli.common import print_builtins
+
+        print_builtins("worlds")
 
     @worlds.command("schema")
     def _schema() -> None:

@@ -6,6 +6,7 @@
     default_fusion_spec(type) -> FusionSpec  a registered strategy with its default parameters
 
 File layout (see rules/paper.yaml, which comments every key):
+    description: one line on what the rule base is for (optional; ``difnav rules list`` shows it)
     robot:       RobotParams fields (optional block; missing keys take defaults)
     sonar:       SonarParams fields (optional block)
     fuzzy:       conjunction, singletons, inputs (d_min, side_product, side_min) with sets, tables
@@ -67,6 +68,7 @@ class RuleBase:
     fusion: FusionSpec
     robot: RobotParams
     sonar: SonarParams
+    description: str = ""
 
     def controller(self, name: str) -> ControllerSpec:
         for c in self.controllers:
@@ -101,9 +103,10 @@ def load_rulebase(path: str | os.PathLike) -> RuleBase:
 
 def parse_rulebase(reader: Reader) -> RuleBase | None:
     """Walk the reader's document; record diagnostics; return the RuleBase when there is no error."""
-    top = reader.mapping(reader.root, "", required=("fuzzy", "controllers", "fusion"), optional=("robot", "sonar"))
+    top = reader.mapping(reader.root, "", required=("fuzzy", "controllers", "fusion"), optional=("description", "robot", "sonar"))
     if top is None:
         return None
+    description = (reader.string(top.get("description"), "description") or "") if "description" in top else ""
     robot = reader.read_params(top.get("robot"), RobotParams, "robot") if "robot" in top else RobotParams()
     sonar = reader.read_params(top.get("sonar"), SonarParams, "sonar") if "sonar" in top else SonarParams()
     fuzzy = _read_fuzzy(reader, top.get("fuzzy"), sonar) if "fuzzy" in top else None
@@ -118,7 +121,7 @@ def parse_rulebase(reader: Reader) -> RuleBase | None:
     lint.check_plausibility(reader, robot, sonar, blocks, top.get("robot"), top.get("sonar"))
     if reader.has_errors or fuzzy is None or controllers is None or fusion is None:
         return None
-    return RuleBase(reader.file, fuzzy, tuple(controllers), fusion, robot, sonar)
+    return RuleBase(reader.file, fuzzy, tuple(controllers), fusion, robot, sonar, description)
 
 
 # -- fuzzy ---------------------------------------------------------------------------------------

@@ -135,6 +135,7 @@ def rulebase_schema() -> dict:
         "additionalProperties": False,
         "required": ["fuzzy", "controllers", "fusion"],
         "properties": {
+            "description": {"type": "string", "description": "what the rule base is for (difnav rules list)"},
             "robot": params_schema(RobotParams),
             "sonar": params_schema(SonarParams),
             "fuzzy": fuzzy,
