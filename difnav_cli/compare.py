@@ -38,6 +38,7 @@ class RunResult:
     outcome: str
     indexes: dict
     path: tuple = ()  # decimated (x, y) samples when asked for (plots)
+    goal: str | None = None  # the job's --goal, if any
 
 
 @lru_cache(maxsize=16)
@@ -63,7 +64,7 @@ def run_job(job: Job) -> RunResult:
     res = run_episode(_world(job.world, job.goal, job.start), _rules(job.rules), seed=job.seed, fusion=job.fusion,
                       keep_samples=job.keep_path)
     path = tuple((round(s.pose.x, 3), round(s.pose.y, 3)) for s in res.samples[::5]) if job.keep_path else ()
-    return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path)
+    return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path, job.goal)
 
 
 def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,

@@ -133,7 +133,7 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
             ax.scatter(xy[mask, 0], xy[mask, 1], s=4, color=COLOURS.get(name, f"C{k}"), label=name)
     if world is None and len(xy):
         ax.plot(xy[0, 0], xy[0, 1], "ks", markersize=6, label="start")
-    if world is None and goal is not None:
+    if (world is None or world.goal is None) and goal is not None:  # a .map world's goal is the run's
         ax.plot(goal[0], goal[1], "k*", markersize=12, label="goal")
     if world is None and len(xy):
         xlim, ylim = path_limits(xy, goal)

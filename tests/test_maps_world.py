@@ -164,3 +164,10 @@ def test_goal_resolution_errors():
     with pytest.raises(DifnavError) as exc:
         apply_overrides(w, "ok", "1,2")
     assert "X,Y,DEG" in str(exc.value)
+
+
+def test_compare_counts_runs_that_left_the_map():
+    from difnav_cli.compare import RunResult, aggregate
+
+    rows = aggregate([RunResult("m.map", "dif", s, o, {}) for s, o in enumerate(("goal", "left_map", "left_map", "collision"))])
+    assert (rows[0]["success"], rows[0]["left_map"], rows[0]["collisions"], rows[0]["timeouts"]) == (1, 2, 1, 0)

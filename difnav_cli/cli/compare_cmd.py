@@ -103,13 +103,14 @@ def compare(
     rows = aggregate(results)
     table = Table(title=f"{len(results)} of {len(job_list)} runs" + (" (interrupted)" if interrupted else ""),
                   header_style="bold")
-    for col in ("world", "fusion", "success", "coll.", "t/o", "safety mm", "clear. mm", "avg vel mm/s",
-                "smooth deg", "dist m", "time s"):
+    left = any(r["left_map"] for r in rows)  # a column only when a robot left a map's bounds
+    for col in ("world", "fusion", "success", "coll.", "t/o", *(("left map",) if left else ()), "safety mm",
+                "clear. mm", "avg vel mm/s", "smooth deg", "dist m", "time s"):
         table.add_column(col, justify="left" if col in ("world", "fusion") else "right")
     label = _labels([str(w) for w in worlds])
     for r in rows:
         table.add_row(label.get(r["world"], Path(r["world"]).stem), r["fusion"], f"{r['success']}/{r['runs']}", str(r["collisions"]),
-                      str(r["timeouts"]), _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0),
+                      str(r["timeouts"]), *((str(r["left_map"]),) if left else ()), _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0),
                       _fmt(r["clearance_mm_mean"], r["clearance_mm_std"], 0),
                       _fmt(r["average_velocity_mm_s_mean"], r["average_velocity_mm_s_std"], 0),
                       _fmt(r["smoothness_deg_mean"], r["smoothness_deg_std"], 2),
