@@ -6,7 +6,7 @@ distance as a ratio to the shortest collision-free path (`difnav worlds check`'s
 Extra ARIA maps (e.g. MobileRobots' AMROffice.map, which may not be shipped here) are named with --map.
 
 Usage: python benchmarks/bench_buildings.py [--seeds N] [--jobs J] [--rules R] [--map FILE.map ...]
-       [--world FILE ...] (default: the building set in worlds/ and worlds/maps/, 1 seed)
+       [--world FILE ...] (default: the building set in worlds/, 1 seed)
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from difnav_cli.sim.goals import check_goals  # noqa: E402
 from difnav_cli.sim.world import load_world  # noqa: E402
 
 BUILDINGS = ["door_room.yaml", "rooms.yaml", "dead_end.yaml", "t_junctions.yaml", "maze.yaml",
-             "cluttered_hall.yaml", "maps/floor.map", "maps/warehouse.map"]
+             "cluttered_hall.yaml", "floor.map", "warehouse.map"]
 
 
 def main() -> None:

@@ -55,7 +55,10 @@ def list_builtins(kind: str) -> list[Builtin]:
 
 
 def describe(path: Path) -> str:
-    """The first line of a YAML file's top-level ``description``; '' when it has none or is unreadable."""
+    """The first line of a YAML file's top-level ``description`` (an ARIA map: its size and goals); ''
+    when it has none or is unreadable."""
+    if path.suffix == ".map":
+        return _describe_map(path)
     if path.suffix not in (".yaml", ".yml"):
         return ""
     import yaml
@@ -97,3 +100,19 @@ def resolve_rules(given: str | Path | None) -> Path:
 def resolve_world(given: str | Path) -> Path:
     """The world file for ``--world``."""
     return resolve("worlds", given)
+
+
+def _describe_map(path: Path) -> str:
+    """'ARIA map, W x H m: N named goals (a, b, ...)' from the map's own records."""
+    from difnav_cli.config.diagnostics import ConfigError
+    from difnav_cli.errors import DifnavError
+    from difnav_cli.maps.aria import read_map_file
+
+    try:
+        amap = read_map_file(path)
+    except (ConfigError, DifnavError):
+        return ""
+    ext = amap.extent()
+    size = f", {ext[2] - ext[0]:.0f} x {ext[3] - ext[1]:.0f} m" if ext else ""
+    names = ", ".join(g.name for g in amap.goals)
+    return f"ARIA map{size}: {len(amap.goals)} named goals ({names})"

@@ -55,7 +55,8 @@ def test_unknown_names_get_a_close_suggestion_only():
 
 def test_every_shipped_file_is_listed_with_its_description():
     worlds = {b.name: b for b in list_builtins("worlds")}
-    assert sorted(worlds) == sorted(p.stem for p in (ROOT / "worlds").glob("*.yaml"))
+    assert sorted(worlds) == sorted(p.stem for pattern in ("*.yaml", "*.map") for p in (ROOT / "worlds").glob(pattern))
+    assert worlds["floor"].description.startswith("ARIA map, 24 x 14 m: 8 named goals (Office 1, Office 2,")
     assert worlds["office"].description.startswith("Replica of the paper's office experiment")
     rules = {b.name: b.description for b in list_builtins("rules")}
     assert sorted(rules) == ["paper", "spec"] and all(rules.values())

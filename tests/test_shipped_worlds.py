@@ -11,7 +11,7 @@ from difnav_cli.cli.app import app
 from difnav_cli.sim.world import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = sorted((ROOT / "worlds").glob("*.yaml")) + sorted((ROOT / "worlds" / "maps").glob("*.map"))
+SHIPPED = sorted((ROOT / "worlds").glob("*.yaml")) + sorted((ROOT / "worlds").glob("*.map"))
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
