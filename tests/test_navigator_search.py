@@ -106,13 +106,15 @@ def test_compiled_search_rejects_bad_buffers_and_cells():
         c.astar(cost, 0, 3, 0, 0, 0.05, 0.07, 0.1, 0.4)
     dist, nxt = np.empty(12), np.empty(12, dtype=np.int64)
     with pytest.raises(ValueError, match="nxt"):
-        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, dist, np.empty(12, dtype=np.int32))
+        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, 0.05, 32, dist, np.empty(12, dtype=np.int32))
     with pytest.raises(ValueError, match="dist"):
-        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, np.empty(13), nxt)
+        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, 0.05, 32, np.empty(13), nxt)
     ro = np.empty(12)
     ro.flags.writeable = False
     with pytest.raises((ValueError, BufferError, TypeError)):
-        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, ro, nxt)
+        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, 0.05, 32, ro, nxt)
+    with pytest.raises(ValueError, match="buckets"):
+        c.dijkstra(cost, 4, 3, 0, 0.05, 0.07, 0.0, 30, dist, nxt)
     with pytest.raises(RuntimeError, match="not built"):
         if search._c is not None:
             saved, search._c = search._c, None
@@ -120,3 +122,40 @@ def test_compiled_search_rejects_bad_buffers_and_cells():
                 search.astar(np.ones((2, 2)), 0.1, (0, 0), (1, 1), 1.0, compiled=True)
             finally:
                 search._c = saved
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_bucket_queue_gives_the_heaps_costs_bit_for_bit(seed):
+    # Dial's buckets (search.bucket_plan) against the plain binary-heap Dijkstra, both in Python: the
+    # same cost-to-go to the last bit (each is the minimum over the same predecessors); only the
+    # choice between two exactly equal routes may differ, so nxt must at least be a least-cost step
+    rng = np.random.default_rng(50 + seed)
+    cost = random_costs(rng, 37, 29, 0.3)
+    free = np.argwhere(np.isfinite(cost))
+    gy, gx = free[rng.integers(len(free))]
+    h, w = cost.shape
+    hs, hd = search._steps(0.1)
+    delta, nb = search.bucket_plan(cost, hs, hd)
+    assert nb > 0
+    flat = cost.ravel().tolist()
+    d_heap, _ = search._dijkstra_py(flat, w, h, gy * w + gx, hs, hd)
+    d_bkt, n_bkt = search._dijkstra_buckets_py(flat, w, h, gy * w + gx, hs, hd, delta, nb)
+    assert np.array(d_heap).tobytes() == np.array(d_bkt).tobytes()
+    for i, n in enumerate(n_bkt):
+        if n >= 0:
+            diag = (i % w != n % w) and (i // w != n // w)
+            step = (flat[i] + flat[n]) * (hd if diag else hs)
+            assert d_bkt[i] == d_bkt[n] + step
+
+
+@needs_ext
+def test_a_cost_range_too_wide_for_buckets_uses_the_heap_on_both_paths():
+    rng = np.random.default_rng(9)
+    cost = random_costs(rng, 30, 30, 0.2)
+    cost[5, 5] = 1e7  # max / min cost ratio beyond MAX_BUCKETS buckets
+    assert search.bucket_plan(cost, 0.05, 0.07) == (0.0, 0)
+    gy, gx = np.argwhere(np.isfinite(cost))[0]
+    d1, n1 = search.dijkstra(cost, 0.1, (gx, gy), compiled=True)
+    d2, n2 = search.dijkstra(cost, 0.1, (gx, gy), compiled=False)
+    assert np.isfinite(d1).sum() > 100
+    assert d1.tobytes() == d2.tobytes() and np.array_equal(n1, n2)

@@ -90,61 +90,168 @@ static int get_buf(PyObject *obj, Py_buffer *view, const char *name, char fmt, P
     return 0;
 }
 
-/* One search. goal_stop >= 0: A* toward that cell (stops when it is closed), heuristic
- * hw * (max(dx, dy) + k * min(dx, dy)); goal_stop < 0: Dijkstra over everything reachable.
- * link[n] = the cell n was reached from. Returns 0, or -1 on memory exhaustion. */
-static int run(const double *c, Py_ssize_t w, Py_ssize_t h, int64_t src, int64_t goal_stop, double hs, double hd,
-               double hw, double k, double *dist, int64_t *link, unsigned char *closed) {
-    Py_ssize_t n_cells = w * h;
-    for (Py_ssize_t i = 0; i < n_cells; i++) { dist[i] = INFINITY; link[i] = -1; }
-    memset(closed, 0, (size_t)n_cells);
-    int astar = goal_stop >= 0;
-    int64_t gx = astar ? goal_stop % w : 0, gy = astar ? goal_stop / w : 0;
+/* One byte of flags per cell: EDGE on the grid's outer ring (only there do neighbours need a bounds
+ * check, the Python path's bounds test), CLOSED once the cell's cost is final. */
+enum { CLOSED = 1, EDGE = 2 };
+
+static unsigned char *new_flags(Py_ssize_t w, Py_ssize_t h) {
+    unsigned char *f = (unsigned char *)calloc((size_t)(w * h), 1);
+    if (!f) return NULL;
+    for (Py_ssize_t x = 0; x < w; x++) f[x] = f[(h - 1) * w + x] = EDGE;
+    for (Py_ssize_t y = 0; y < h; y++) f[y * w] = f[y * w + w - 1] = EDGE;
+    return f;
+}
+
+typedef struct {
+    const double *c; /* cost per metre, inf = lethal */
+    Py_ssize_t w, h;
+    double hs, hd; /* half step lengths: straight, diagonal (m) */
+    int64_t off[8];
+} Grid;
+
+static Grid make_grid(const double *c, Py_ssize_t w, Py_ssize_t h, double hs, double hd) {
+    Grid G = {c, w, h, hs, hd, {0}};
+    for (int j = 0; j < 8; j++) G.off[j] = DX[j] + DY[j] * (int64_t)w;
+    return G;
+}
+
+/* Relax the neighbours of closed cell cur in the fixed order; the improved ones go to nbr/nd.
+ * A closed neighbour is skipped as in the Python path (its cost is final: no step could lower it).
+ * The four straight neighbours' costs are read once and reused for the diagonals' corner test (a
+ * diagonal is only tried where both straight cells it passes are in the grid and not lethal). */
+static inline int expand(const Grid *G, int64_t cur, double *D, int64_t *link, const unsigned char *flags,
+                         int64_t nbr[8], double nd_out[8]) {
+    const double *P = G->c;
+    const double d = D[cur], cc = P[cur];
+    const int64_t w = G->w;
+    double orth[4];
+    int m = 0;
+    if (flags[cur] & EDGE) {
+        const int64_t x = cur % w, y = cur / w;
+        orth[0] = x + 1 < w ? P[cur + 1] : INFINITY;
+        orth[1] = x > 0 ? P[cur - 1] : INFINITY;
+        orth[2] = y + 1 < G->h ? P[cur + w] : INFINITY;
+        orth[3] = y > 0 ? P[cur - w] : INFINITY;
+    } else {
+        orth[0] = P[cur + 1];
+        orth[1] = P[cur - 1];
+        orth[2] = P[cur + w];
+        orth[3] = P[cur - w];
+    }
+    for (int j = 0; j < 4; j++) {
+        double cn = orth[j];
+        int64_t n = cur + G->off[j];
+        if (cn == INFINITY || (flags[n] & CLOSED)) continue;
+        double nd = d + (cc + cn) * G->hs;
+        if (nd < D[n]) { D[n] = nd; link[n] = cur; nbr[m] = n; nd_out[m] = nd; m++; }
+    }
+    /* diagonal j: the straight cells it passes, E/W (index 0/1) and N/S (index 2/3) */
+    static const int SIDE_X[8] = {0, 0, 0, 0, 0, 1, 0, 1}, SIDE_Y[8] = {0, 0, 0, 0, 2, 2, 3, 3};
+    for (int j = 4; j < 8; j++) {
+        if (orth[SIDE_X[j]] == INFINITY || orth[SIDE_Y[j]] == INFINITY) continue;
+        int64_t n = cur + G->off[j];
+        double cn = P[n];
+        if (cn == INFINITY || (flags[n] & CLOSED)) continue;
+        double nd = d + (cc + cn) * G->hd;
+        if (nd < D[n]) { D[n] = nd; link[n] = cur; nbr[m] = n; nd_out[m] = nd; m++; }
+    }
+    return m;
+}
+
+/* The binary-heap search from src. goal >= 0: A* (stops when goal is closed), heuristic
+ * hw * (max(dx, dy) + k * min(dx, dy)); goal < 0: Dijkstra over everything reachable.
+ * D, link: inf and -1 on entry. Returns 0, or -1 on memory exhaustion. */
+static int heap_search(const Grid *G, int64_t src, int64_t goal, double hw, double k, double *D, int64_t *link,
+                       unsigned char *flags) {
+    const int astar = goal >= 0;
+    const int64_t w = G->w, gx = astar ? goal % w : 0, gy = astar ? goal / w : 0;
     Heap heap = {NULL, 0, 0};
-    dist[src] = 0.0;
-    double h0 = 0.0;
+    int64_t nbr[8];
+    double nd[8];
+    D[src] = 0.0;
+    double key0 = 0.0;
     if (astar) {
         int64_t dx = llabs(src % w - gx), dy = llabs(src / w - gy);
         int64_t mx = dx >= dy ? dx : dy, mn = dx >= dy ? dy : dx;
-        h0 = hw * ((double)mx + k * (double)mn);
+        key0 = hw * ((double)mx + k * (double)mn);
     }
-    if (heap_push(&heap, h0, src) < 0) return -1;
+    if (heap_push(&heap, key0, src) < 0) return -1;
     while (heap.n) {
-        Entry e = heap_pop(&heap);
-        int64_t cur = e.idx;
-        if (closed[cur]) continue;
-        closed[cur] = 1;
-        if (cur == goal_stop) break;
-        double d = dist[cur], cc = c[cur];
-        int64_t x = cur % w, y = cur / w;
-        for (int j = 0; j < 8; j++) {
-            int64_t nx = x + DX[j], ny = y + DY[j];
-            if (nx < 0 || nx >= w || ny < 0 || ny >= h) continue;
-            int64_t n = ny * w + nx;
-            double cn = c[n];
-            if (cn == INFINITY || closed[n]) continue;
-            double nd;
-            if (j >= 4) {
-                if (c[cur + DX[j]] == INFINITY || c[cur + DY[j] * w] == INFINITY) continue;
-                nd = d + (cc + cn) * hd;
-            } else {
-                nd = d + (cc + cn) * hs;
+        int64_t cur = heap_pop(&heap).idx;
+        if (flags[cur] & CLOSED) continue;
+        flags[cur] |= CLOSED;
+        if (cur == goal) break;
+        int m = expand(G, cur, D, link, flags, nbr, nd);
+        for (int i = 0; i < m; i++) {
+            double key = nd[i];
+            if (astar) {
+                int64_t dx = llabs(nbr[i] % w - gx), dy = llabs(nbr[i] / w - gy);
+                int64_t mx = dx >= dy ? dx : dy, mn = dx >= dy ? dy : dx;
+                key = nd[i] + hw * ((double)mx + k * (double)mn);
             }
-            if (nd < dist[n]) {
-                dist[n] = nd;
-                link[n] = cur;
-                double key = nd;
-                if (astar) {
-                    int64_t dx = llabs(nx - gx), dy = llabs(ny - gy);
-                    int64_t mx = dx >= dy ? dx : dy, mn = dx >= dy ? dy : dx;
-                    key = nd + hw * ((double)mx + k * (double)mn);
-                }
-                if (heap_push(&heap, key, n) < 0) { free(heap.a); return -1; }
-            }
+            if (heap_push(&heap, key, nbr[i]) < 0) { free(heap.a); return -1; }
         }
     }
     free(heap.a);
     return 0;
+}
+
+/* Dijkstra with a circular bucket queue (Dial's algorithm) of nb buckets of width delta, from src.
+ * delta is at most half the least step cost, so a step always lands two or more buckets on: every
+ * cell of the bucket being emptied already has its final cost (none can improve another in the same
+ * bucket), cells are taken in the order they were put in, and the costs are those of the heap
+ * version (the same minimum over the same predecessors). nb exceeds the largest step / delta + 2, so
+ * the ring never wraps onto the bucket being emptied. A cell's bucket is (int64)(cost * (1 / delta)),
+ * as in the Python path. Returns 0, or -1 on memory exhaustion. */
+typedef struct {
+    int64_t *a;
+    size_t n, cap;
+} Bucket;
+
+static int bucket_search(const Grid *G, int64_t src, double delta, Py_ssize_t nb, double *D, int64_t *link,
+                         unsigned char *flags) {
+    /* nb is a power of two (checked by the caller): the ring index is a mask, not a division */
+    const int64_t mask = nb - 1;
+    const double inv = 1.0 / delta;
+    Bucket *B = (Bucket *)calloc((size_t)nb, sizeof(Bucket));
+    if (!B) return -1;
+    int rc = 0;
+    size_t pending = 1;
+    int64_t nbr[8];
+    double nd[8];
+    D[src] = 0.0;
+    B[0].a = (int64_t *)malloc(sizeof(int64_t) * 64);
+    if (!B[0].a) { free(B); return -1; }
+    B[0].cap = 64;
+    B[0].a[0] = src;
+    B[0].n = 1;
+    for (int64_t k = 0; pending && rc == 0; k++) {
+        Bucket *bk = &B[k & mask];
+        size_t count = bk->n;
+        pending -= count;
+        for (size_t q = 0; q < count && rc == 0; q++) {
+            int64_t cur = bk->a[q];
+            if (flags[cur] & CLOSED) continue;
+            flags[cur] |= CLOSED;
+            int m = expand(G, cur, D, link, flags, nbr, nd);
+            for (int i = 0; i < m; i++) {
+                Bucket *t = &B[(int64_t)(nd[i] * inv) & mask];
+                if (t->n == t->cap) {
+                    size_t cap = t->cap ? 2 * t->cap : 64;
+                    int64_t *a = (int64_t *)realloc(t->a, cap * sizeof(int64_t));
+                    if (!a) { rc = -1; break; }
+                    t->a = a;
+                    t->cap = cap;
+                }
+                t->a[t->n++] = nbr[i];
+                pending++;
+            }
+        }
+        bk->n = 0;
+    }
+    for (Py_ssize_t i = 0; i < nb; i++) free(B[i].a);
+    free(B);
+    return rc;
 }
 
 static int check_cell(const char *name, Py_ssize_t cell, Py_ssize_t n_cells) {
@@ -157,6 +264,7 @@ static int check_cell(const char *name, Py_ssize_t cell, Py_ssize_t n_cells) {
 
 /* astar(cost, w, h, start, goal, hs, hd, hw, k) -> (path: list of flat cells, cost) or None */
 static PyObject *py_astar(PyObject *self, PyObject *args) {
+    (void)self;
     PyObject *co;
     Py_ssize_t w, h, s, g;
     double hs, hd, hw, k;
@@ -166,67 +274,78 @@ static PyObject *py_astar(PyObject *self, PyObject *args) {
     if (check_cell("start", s, n_cells) < 0 || check_cell("goal", g, n_cells) < 0) return NULL;
     Py_buffer cb;
     if (get_buf(co, &cb, "cost", 'd', n_cells, 0) < 0) return NULL;
-    double *dist = (double *)malloc(sizeof(double) * n_cells);
-    int64_t *parent = (int64_t *)malloc(sizeof(int64_t) * n_cells);
-    unsigned char *closed = (unsigned char *)malloc((size_t)n_cells);
-    PyObject *out = NULL;
+    double *D = (double *)malloc(sizeof(double) * n_cells);
+    int64_t *link = (int64_t *)malloc(sizeof(int64_t) * n_cells);
+    unsigned char *flags = new_flags(w, h);
     int rc = -1;
-    if (dist && parent && closed) {
+    if (D && link && flags) {
         Py_BEGIN_ALLOW_THREADS
-        rc = run((const double *)cb.buf, w, h, s, g, hs, hd, hw, k, dist, parent, closed);
+        for (Py_ssize_t i = 0; i < n_cells; i++) { D[i] = INFINITY; link[i] = -1; }
+        Grid G = make_grid((const double *)cb.buf, w, h, hs, hd);
+        rc = heap_search(&G, s, g, hw, k, D, link, flags);
         Py_END_ALLOW_THREADS
     }
+    PyBuffer_Release(&cb);
+    PyObject *out = NULL;
     if (rc < 0) {
         PyErr_NoMemory();
-    } else if (!closed[g]) {
+    } else if (!(flags[g] & CLOSED)) {
         Py_INCREF(Py_None);
         out = Py_None;
     } else {
         Py_ssize_t len = 1;
-        for (int64_t c = g; c != s; c = parent[c]) len++;
+        for (int64_t c = g; c != s; c = link[c]) len++;
         PyObject *path = PyList_New(len);
         if (path) {
             Py_ssize_t i = len - 1;
-            int64_t c = g;
-            for (;;) {
+            for (int64_t c = g;; c = link[c], i--) {
                 PyObject *v = PyLong_FromLongLong(c);
                 if (!v) { Py_CLEAR(path); break; }
                 PyList_SET_ITEM(path, i, v);
                 if (c == s) break;
-                c = parent[c];
-                i--;
             }
         }
-        if (path) out = Py_BuildValue("(Nd)", path, dist[g]);
+        if (path) out = Py_BuildValue("(Nd)", path, D[g]);
     }
-    free(dist);
-    free(parent);
-    free(closed);
-    PyBuffer_Release(&cb);
+    free(D);
+    free(link);
+    free(flags);
     return out;
 }
 
-/* dijkstra(cost, w, h, goal, hs, hd, dist_out, nxt_out) -> None; fills dist_out (float64) and nxt_out (int64) */
+/* dijkstra(cost, w, h, goal, hs, hd, delta, nb, dist_out, nxt_out) -> None; fills dist_out (float64) and
+ * nxt_out (int64: the cell each was reached from, i.e. its next cell toward the goal). nb > 0: the
+ * bucket queue of nb buckets of width delta; nb == 0: the heap. */
 static PyObject *py_dijkstra(PyObject *self, PyObject *args) {
+    (void)self;
     PyObject *co, *do_, *no;
-    Py_ssize_t w, h, g;
-    double hs, hd;
-    if (!PyArg_ParseTuple(args, "OnnnddOO", &co, &w, &h, &g, &hs, &hd, &do_, &no)) return NULL;
+    Py_ssize_t w, h, g, n_buckets;
+    double hs, hd, delta;
+    if (!PyArg_ParseTuple(args, "OnnndddnOO", &co, &w, &h, &g, &hs, &hd, &delta, &n_buckets, &do_, &no)) return NULL;
     if (w <= 0 || h <= 0) { PyErr_SetString(PyExc_ValueError, "width and height must be positive"); return NULL; }
+    if (n_buckets < 0 || (n_buckets & (n_buckets - 1)) || (n_buckets > 0 && !(delta > 0.0))) {
+        PyErr_SetString(PyExc_ValueError, "buckets: expected nb = 0 or a power of two, and delta > 0");
+        return NULL;
+    }
     Py_ssize_t n_cells = w * h;
     if (check_cell("goal", g, n_cells) < 0) return NULL;
     Py_buffer cb, db, nb;
     if (get_buf(co, &cb, "cost", 'd', n_cells, 0) < 0) return NULL;
     if (get_buf(do_, &db, "dist", 'd', n_cells, 1) < 0) { PyBuffer_Release(&cb); return NULL; }
     if (get_buf(no, &nb, "nxt", 'q', n_cells, 1) < 0) { PyBuffer_Release(&cb); PyBuffer_Release(&db); return NULL; }
-    unsigned char *closed = (unsigned char *)malloc((size_t)n_cells);
+    unsigned char *flags = new_flags(w, h);
     int rc = -1;
-    if (closed) {
+    if (flags) {
         Py_BEGIN_ALLOW_THREADS
-        rc = run((const double *)cb.buf, w, h, g, -1, hs, hd, 0.0, 0.0, (double *)db.buf, (int64_t *)nb.buf, closed);
+        double *D = (double *)db.buf;
+        int64_t *link = (int64_t *)nb.buf;
+        for (Py_ssize_t i = 0; i < n_cells; i++) { D[i] = INFINITY; link[i] = -1; }
+        Grid G = make_grid((const double *)cb.buf, w, h, hs, hd);
+        rc = n_buckets ? bucket_search(&G, g, delta, n_buckets, D, link, flags)
+                       : heap_search(&G, g, -1, 0.0, 0.0, D, link, flags);
         Py_END_ALLOW_THREADS
     }
-    free(closed);
+    free(flags);
     PyBuffer_Release(&cb);
     PyBuffer_Release(&db);
     PyBuffer_Release(&nb);
@@ -236,11 +355,11 @@ static PyObject *py_dijkstra(PyObject *self, PyObject *args) {
 
 static PyMethodDef methods[] = {
     {"astar", py_astar, METH_VARARGS, "astar(cost, w, h, start, goal, hs, hd, hw, k) -> (cells, cost) | None"},
-    {"dijkstra", py_dijkstra, METH_VARARGS, "dijkstra(cost, w, h, goal, hs, hd, dist_out, nxt_out) -> None"},
+    {"dijkstra", py_dijkstra, METH_VARARGS, "dijkstra(cost, w, h, goal, hs, hd, delta, nb, dist_out, nxt_out) -> None"},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_search", "Grid A* and Dijkstra (see search.py).", -1,
-                                    methods};
+                                    methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__search(void) { return PyModule_Create(&module); }

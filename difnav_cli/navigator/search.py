@@ -78,20 +78,51 @@ def dijkstra(cost: np.ndarray, res: float, goal: tuple[int, int], *,
              compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Cost-to-go from every cell to cell ``goal`` (ix, iy): (dist float64 [iy, ix] in cost * m, inf
     where unreachable; nxt int64 [iy, ix], the flat index of the next cell toward the goal, -1 at the
-    goal and where unreachable). Following ``nxt`` from any reachable cell is a least-cost path."""
+    goal and where unreachable). Following ``nxt`` from any reachable cell is a least-cost path.
+
+    The open set is a bucket queue (``bucket_plan``) where the cost range allows it, else the heap.
+    """
     c = _flat_cost(cost)
     h, w = c.shape
     g = goal[1] * w + goal[0]
     hs, hd = _steps(res)
+    delta, nb = bucket_plan(c, hs, hd)
     dist = np.empty(h * w)
     nxt = np.empty(h * w, dtype=np.int64)
     if _use_c(compiled):
-        _c.dijkstra(c, w, h, g, hs, hd, dist, nxt)
+        _c.dijkstra(c, w, h, g, hs, hd, delta, nb, dist, nxt)
     else:
-        d, n = _dijkstra_py(c.ravel().tolist(), w, h, g, hs, hd)
+        flat = c.ravel().tolist()
+        d, n = _dijkstra_buckets_py(flat, w, h, g, hs, hd, delta, nb) if nb else _dijkstra_py(flat, w, h, g, hs, hd)
         dist[:] = d
         nxt[:] = n
     return dist.reshape(h, w), nxt.reshape(h, w)
+
+
+#: Most buckets of a bucket queue; a cost range that needs more (a huge max/min cost ratio) uses the heap.
+MAX_BUCKETS = 4096
+
+
+def bucket_plan(cost: np.ndarray, hs: float, hd: float) -> tuple[float, int]:
+    """(delta, nb) of Dijkstra's bucket queue (Dial's algorithm), or (0.0, 0) for the heap.
+
+    Every step costs at least 2 c_min hs; buckets of width delta = c_min hs (half that) mean a step
+    always lands at least two buckets on, so a bucket's cells are final when it is emptied, whatever
+    the float rounding of cost * (1 / delta); a ring of (largest step) / delta + 3 buckets suffices,
+    rounded up to a power of two.
+    Dial's queue pops in O(1) where the heap's sift-down costs ~12 mispredicted comparisons a pop:
+    on the 512,000-cell building of bench_planner.py the field takes a fraction of the heap's time.
+    """
+    finite = cost[np.isfinite(cost)]
+    if finite.size == 0:
+        return 0.0, 0
+    c_min, c_max = float(finite.min()), float(finite.max())
+    if not c_min > 0.0:
+        return 0.0, 0
+    delta = c_min * hs
+    need = int(2.0 * c_max * hd / delta) + 3
+    nb = 1 << (need - 1).bit_length()  # a power of two: the C ring indexes with a mask
+    return (delta, nb) if nb <= MAX_BUCKETS else (0.0, 0)
 
 
 def descend(dist: np.ndarray, nxt: np.ndarray, start: tuple[int, int]) -> list[int] | None:
@@ -209,4 +240,52 @@ def _dijkstra_py(c: list, w: int, h: int, g: int, hs: float, hd: float):
                 dist[n] = nd
                 nxt[n] = cur
                 push(heap, (nd, n))
+    return dist, nxt
+
+
+def _dijkstra_buckets_py(c: list, w: int, h: int, g: int, hs: float, hd: float, delta: float, nb: int):
+    """The bucket-queue Dijkstra of ``bucket_plan`` (the reference for _search.c's run_buckets)."""
+    INF = math.inf
+    n_cells = w * h
+    dist = [INF] * n_cells
+    nxt = [-1] * n_cells
+    closed = bytearray(n_cells)
+    nbrs = _neighbours(w, h)
+    inv = 1.0 / delta
+    dist[g] = 0.0
+    buckets: list[list[int]] = [[] for _ in range(nb)]
+    buckets[0].append(g)
+    pending = 1
+    k = 0
+    while pending:
+        items = buckets[k % nb]
+        buckets[k % nb] = []
+        pending -= len(items)
+        k += 1
+        for cur in items:
+            if closed[cur]:
+                continue
+            closed[cur] = 1
+            d = dist[cur]
+            cc = c[cur]
+            x, y = cur % w, cur // w
+            for dx, dy, off, diag in nbrs:
+                nx, ny = x + dx, y + dy
+                if nx < 0 or nx >= w or ny < 0 or ny >= h:
+                    continue
+                n = cur + off
+                cn = c[n]
+                if cn == INF or closed[n]:
+                    continue
+                if diag:
+                    if c[cur + dx] == INF or c[cur + dy * w] == INF:
+                        continue
+                    nd = d + (cc + cn) * hd
+                else:
+                    nd = d + (cc + cn) * hs
+                if nd < dist[n]:
+                    dist[n] = nd
+                    nxt[n] = cur
+                    buckets[int(nd * inv) % nb].append(n)
+                    pending += 1
     return dist, nxt
