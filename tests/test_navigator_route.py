@@ -116,3 +116,89 @@ def test_blocked_ahead_sees_a_learned_obstacle_on_the_route_only_ahead():
     cm.update_blocked(learned)
     assert blocked_ahead(r, cm, 0.0)
     assert not blocked_ahead(r, cm, 5.0)  # already past it
+
+
+# -- the compiled line of sight and projection (_search.c) against the numpy reference: the same answers ----
+
+from difnav_cli.navigator import route as route_mod  # noqa: E402
+
+needs_ext = pytest.mark.skipif(route_mod._c is None, reason="C extension not built (no compiler)")
+
+
+@needs_ext
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_line_of_sight_equals_numpy(seed):
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((40, 55)) < 0.03
+    cm = CostMap.build(blocked, 0.1, (-1.3, 0.7), 0.12, CostMapParams(inflation=0.02))
+    x0, y0 = cm.origin
+    pts = []
+    for _ in range(600):
+        a = (x0 + rng.uniform(-0.05, 5.55), y0 + rng.uniform(-0.05, 4.05))
+        kind = rng.integers(4)
+        if kind == 0:  # axis-aligned, often exactly on a grid line
+            b = (a[0], y0 + rng.integers(0, 40) * 0.1) if rng.random() < 0.5 else (x0 + rng.integers(0, 55) * 0.1, a[1])
+        elif kind == 1:  # short
+            b = (a[0] + rng.normal(0, 0.15), a[1] + rng.normal(0, 0.15))
+        elif kind == 2:  # zero length
+            b = a
+        else:
+            b = (x0 + rng.uniform(-0.05, 5.55), y0 + rng.uniform(-0.05, 4.05))
+        pts.append((a, b))
+    r = cm.resolution
+    h, w = cm.shape
+    limit = 1.5 * cm.r_lethal + r
+    verdicts = set()
+    for a, b in pts:
+        for lim in (-1.0, limit):
+            c = route_mod._c.line_of_sight(cm.lethal, cm.blocked, w, h, x0, y0, r, *a, *b, lim)
+            n = route_mod._line_of_sight_np(cm, *a, *b, lim)
+            assert c == n, (a, b, lim)
+            verdicts.add(c)
+    assert verdicts == {True, False}
+
+
+@needs_ext
+def test_compiled_projection_equals_numpy():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        n = int(rng.integers(2, 30))
+        pts = np.cumsum(rng.normal(0, 1, (n, 2)), axis=0)
+        if rng.random() < 0.3:
+            pts[rng.integers(n)] = pts[max(0, rng.integers(n) - 1)]  # a repeated point: a zero-length segment
+        r = Route.from_points(pts, cost=0.0)
+        for _ in range(10):
+            xy = rng.normal(0, 3, 2)
+            lo = float(rng.uniform(-1, r.length))
+            hi = float(lo + rng.uniform(0, 5)) if rng.random() < 0.7 else math.inf
+            lo_c, hi_c = max(0.0, lo), min(r.length, hi)
+            if lo_c > hi_c:  # as project() does: an empty window is the point nearest to it
+                lo_c = hi_c = min(max(lo, 0.0), r.length)
+            c = route_mod._c.project(r.points, r.s, float(xy[0]), float(xy[1]), lo_c, hi_c)
+            p = route_mod._project_np(r.points, r.s, float(xy[0]), float(xy[1]), lo_c, hi_c)
+            assert c == p
+
+
+@needs_ext
+def test_route_functions_on_the_numpy_path_give_the_same_results(monkeypatch):
+    cm = wall_map()
+    r = PLANNERS.get("astar")().plan(cm, (2.0, 1.0), (6.0, 1.0))
+    probes = [(float(x), float(y)) for x, y in np.random.default_rng(3).uniform((0, 0), (10, 6), (60, 2))]
+
+    def run():
+        out = []
+        for xy in probes:
+            s, d = project(r, xy)
+            out.append((s, d, carrot(r, s, 2.0, cm, xy), line_of_sight(cm, xy, (6.0, 1.0)),
+                        line_of_sight(cm, xy, (6.0, 1.0), leaving=True)))
+        return out
+
+    fast = run()
+    monkeypatch.setattr(route_mod, "_c", None)
+    assert run() == fast
+
+
+def test_line_of_sight_with_an_end_far_off_the_grid_is_false():
+    cm = wall_map()
+    assert not line_of_sight(cm, (1.0, 1.0), (1e9, 1.0))
+    assert not line_of_sight(cm, (-0.2, 1.0), (1.0, 1.0), leaving=True)

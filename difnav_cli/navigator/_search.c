@@ -353,9 +353,139 @@ static PyObject *py_dijkstra(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* -- route following: line of sight and projection (route.py's numpy functions, the same float steps) -- */
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The cuts of one axis: parameters t where the segment p0 -> p1 crosses the grid lines o + r k. */
+static Py_ssize_t axis_cuts(double p0, double p1, double o, double r, double *out) {
+    if (p1 == p0) return 0;
+    double k0 = (p0 - o) / r, k1 = (p1 - o) / r;
+    if (k0 > k1) { double t = k0; k0 = k1; k1 = t; }
+    Py_ssize_t n = 0;
+    for (double k = floor(k0) + 1.0; k < ceil(k1); k += 1.0) out[n++] = ((o + r * k) - p0) / (p1 - p0);
+    return n;
+}
+
+/* line_of_sight(lethal, blocked, w, h, ox, oy, res, ax, ay, bx, by, leave_limit) -> bool
+ * lethal, blocked: uint8/bool (h * w). leave_limit < 0: no lethal cell on the segment; >= 0: the
+ * "leaving" rule of route.line_of_sight (lethal cells only in a first stretch of at most leave_limit m,
+ * no obstacle cell, nothing off the grid). The caller has made sure both ends lie within a cell of the
+ * grid (route.py answers the rest), so the cut count is bounded by the grid's size. */
+static PyObject *py_line_of_sight(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *lo, *bo;
+    Py_ssize_t w, h;
+    double ox, oy, r, ax, ay, bx, by, limit;
+    if (!PyArg_ParseTuple(args, "OOnndddddddd", &lo, &bo, &w, &h, &ox, &oy, &r, &ax, &ay, &bx, &by, &limit))
+        return NULL;
+    if (w <= 0 || h <= 0 || !(r > 0.0)) { PyErr_SetString(PyExc_ValueError, "bad grid"); return NULL; }
+    Py_buffer lb, bb;
+    if (PyObject_GetBuffer(lo, &lb, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    if (PyObject_GetBuffer(bo, &bb, PyBUF_C_CONTIGUOUS) < 0) { PyBuffer_Release(&lb); return NULL; }
+    if (lb.len != w * h || bb.len != w * h || lb.itemsize != 1 || bb.itemsize != 1) {
+        PyBuffer_Release(&lb);
+        PyBuffer_Release(&bb);
+        PyErr_SetString(PyExc_ValueError, "lethal, blocked: expected w * h one-byte cells");
+        return NULL;
+    }
+    double span = fabs(bx - ax) / r + fabs(by - ay) / r;
+    if (!(span < 4.0 * (double)(w + h) + 16.0)) {
+        PyBuffer_Release(&lb);
+        PyBuffer_Release(&bb);
+        PyErr_SetString(PyExc_ValueError, "segment much longer than the grid");
+        return NULL;
+    }
+    Py_ssize_t cap = (Py_ssize_t)span + 8;
+    double *t = (double *)malloc(sizeof(double) * cap);
+    if (!t) { PyBuffer_Release(&lb); PyBuffer_Release(&bb); return PyErr_NoMemory(); }
+    Py_ssize_t n = 0;
+    t[n++] = 0.0;
+    t[n++] = 1.0;
+    n += axis_cuts(ax, bx, ox, r, t + n);
+    n += axis_cuts(ay, by, oy, r, t + n);
+    qsort(t, (size_t)n, sizeof(double), cmp_double);
+    const unsigned char *L = (const unsigned char *)lb.buf, *B = (const unsigned char *)bb.buf;
+    double length = hypot(bx - ax, by - ay);
+    int ok = 1, seen_free = 0;
+    for (Py_ssize_t i = 0; i + 1 < n; i++) {
+        double mid = 0.5 * (t[i] + t[i + 1]);
+        double fx = floor((ax + mid * (bx - ax) - ox) / r), fy = floor((ay + mid * (by - ay) - oy) / r);
+        if (!(fx >= 0.0 && fx < (double)w && fy >= 0.0 && fy < (double)h)) { ok = 0; break; }
+        Py_ssize_t c = (Py_ssize_t)fy * w + (Py_ssize_t)fx;
+        int lethal = L[c] != 0;
+        if (limit < 0.0) {
+            if (lethal) { ok = 0; break; }
+            continue;
+        }
+        if (B[c]) { ok = 0; break; }
+        if (!seen_free) {
+            if (!lethal) {
+                if (t[i] * length > limit) { ok = 0; break; }
+                seen_free = 1;
+            }
+        } else if (lethal) {
+            ok = 0;
+            break;
+        }
+    }
+    if (limit >= 0.0 && !seen_free) ok = 0;
+    free(t);
+    PyBuffer_Release(&lb);
+    PyBuffer_Release(&bb);
+    return PyBool_FromLong(ok);
+}
+
+/* project(points, s, x, y, lo, hi) -> (s, d2): the nearest point of the route's segments whose arc
+ * range meets [lo, hi] (lo <= hi, the caller clamps them), foot points clamped into the window; ties
+ * to the first. points: float64 (n, 2), s: float64 (n,), n >= 2. */
+static PyObject *py_project(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *po, *so;
+    double x, y, lo, hi;
+    if (!PyArg_ParseTuple(args, "OOdddd", &po, &so, &x, &y, &lo, &hi)) return NULL;
+    Py_buffer pb, sb;
+    if (PyObject_GetBuffer(so, &sb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    Py_ssize_t n = sb.len / 8;
+    if (get_buf(po, &pb, "points", 'd', 2 * n, 0) < 0) { PyBuffer_Release(&sb); return NULL; }
+    if (n < 2 || sb.itemsize != 8) {
+        PyBuffer_Release(&pb);
+        PyBuffer_Release(&sb);
+        PyErr_SetString(PyExc_ValueError, "a route needs 2 or more float64 points");
+        return NULL;
+    }
+    const double *P = (const double *)pb.buf, *S = (const double *)sb.buf;
+    double best = INFINITY, best_s = S[0];
+    for (Py_ssize_t i = 0; i + 1 < n; i++) {
+        double s0 = S[i], s1 = S[i + 1];
+        if (!(s1 >= lo && s0 <= hi)) continue;
+        double ax = P[2 * i], ay = P[2 * i + 1];
+        double abx = P[2 * i + 2] - ax, aby = P[2 * i + 3] - ay;
+        double L2 = abx * abx + aby * aby;
+        double t = L2 > 0 ? ((x - ax) * abx + (y - ay) * aby) / L2 : 0.0;
+        t = fmin(fmax(t, 0.0), 1.0);
+        double sp = s0 + t * (s1 - s0);
+        sp = fmin(fmax(sp, fmax(s0, lo)), fmin(s1, hi));
+        double seg = s1 - s0;
+        double tt = seg > 0 ? (sp - s0) / seg : 0.0;
+        double fx = ax + tt * abx, fy = ay + tt * aby;
+        double d2 = (fx - x) * (fx - x) + (fy - y) * (fy - y);
+        if (d2 < best) { best = d2; best_s = sp; }
+    }
+    PyBuffer_Release(&pb);
+    PyBuffer_Release(&sb);
+    return Py_BuildValue("(dd)", best_s, best);
+}
+
 static PyMethodDef methods[] = {
     {"astar", py_astar, METH_VARARGS, "astar(cost, w, h, start, goal, hs, hd, hw, k) -> (cells, cost) | None"},
     {"dijkstra", py_dijkstra, METH_VARARGS, "dijkstra(cost, w, h, goal, hs, hd, delta, nb, dist_out, nxt_out) -> None"},
+    {"line_of_sight", py_line_of_sight, METH_VARARGS,
+     "line_of_sight(lethal, blocked, w, h, ox, oy, res, ax, ay, bx, by, leave_limit) -> bool"},
+    {"project", py_project, METH_VARARGS, "project(points, s, x, y, lo, hi) -> (s, d2)"},
     {NULL, NULL, 0, NULL},
 };
 

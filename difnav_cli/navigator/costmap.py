@@ -77,6 +77,8 @@ class CostMap:
         # one ring of obstacle around the grid: outside the map is no place for the robot
         self._padded = np.ones((h + 2, w + 2), dtype=bool)
         self._padded[1:-1, 1:-1] = blocked
+        self._blocked = np.array(blocked, dtype=bool)  # contiguous, for the compiled line of sight
+        self._blocked.flags.writeable = False
         self.unknown = None if unknown is None else np.array(unknown, dtype=bool)
         self.clearance = np.empty((h, w))
         self.lethal = np.empty((h, w), dtype=bool)
@@ -108,10 +110,8 @@ class CostMap:
 
     @property
     def blocked(self) -> np.ndarray:
-        """Obstacle cells, bool [iy, ix] (a read-only view)."""
-        v = self._padded[1:-1, 1:-1]
-        v.flags.writeable = False
-        return v
+        """Obstacle cells, bool [iy, ix] (read-only, C-contiguous)."""
+        return self._blocked
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """(ix, iy) of the cell containing (x, y) m (may lie outside the grid)."""
@@ -153,6 +153,8 @@ class CostMap:
         n = int(np.count_nonzero(changed))
         if n:
             self._padded[1:-1, 1:-1] = blocked
+            self._blocked = blocked.copy()
+            self._blocked.flags.writeable = False
         touched = changed
         if unknown is not None:
             unknown = np.asarray(unknown, dtype=bool)

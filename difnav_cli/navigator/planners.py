@@ -16,6 +16,7 @@ grid, or a goal not connected to the start gives None.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from dataclasses import dataclass
@@ -65,6 +66,11 @@ class Route:
     length: float
     cost: float
     cost_to_go: CostToGo | None = None
+
+    @functools.cached_property
+    def lists(self) -> tuple[list[float], list[tuple[float, float]]]:
+        """(s, points) as Python lists: scalar look-ups (route.point_at) cost a fraction of numpy's."""
+        return self.s.tolist(), [tuple(p) for p in self.points.tolist()]
 
     @classmethod
     def from_points(cls, points, cost: float, cost_to_go: CostToGo | None = None) -> "Route":

@@ -6,12 +6,18 @@ Pure functions of a Route (planners.py: points (n, 2) m, cumulative arc length s
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
 
+from difnav_cli.navigator import search
 from difnav_cli.navigator.costmap import CostMap
 from difnav_cli.navigator.planners import Route
+
+# The compiled line of sight and projection (_search.c) where built: the same float steps as the numpy
+# functions below, which are the reference (tests/test_navigator_route.py holds them equal).
+_c = search._c
 
 
 def project(route: Route, xy, s_min: float = 0.0, s_max: float = math.inf) -> tuple[float, float]:
@@ -21,18 +27,25 @@ def project(route: Route, xy, s_min: float = 0.0, s_max: float = math.inf) -> tu
     around its last s (say [s - 1, s + 3]) cannot jump to a later stretch of a route that doubles back
     past the robot. Ties go to the smaller s.
     """
-    p = route.points
-    s = route.s
-    x, y = float(xy[0]), float(xy[1])
-    a = p[:-1]
-    ab = p[1:] - a
-    L2 = np.einsum("ij,ij->i", ab, ab)
-    t = np.where(L2 > 0, ((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / np.where(L2 > 0, L2, 1.0), 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    sp = s[:-1] + t * (s[1:] - s[:-1])
     lo, hi = max(0.0, s_min), min(route.length, s_max)
     if lo > hi:
         lo = hi = min(max(s_min, 0.0), route.length)
+    x, y = float(xy[0]), float(xy[1])
+    if _c is not None:
+        sp, d2 = _c.project(route.points, route.s, x, y, lo, hi)
+    else:
+        sp, d2 = _project_np(route.points, route.s, x, y, lo, hi)
+    return sp, math.sqrt(d2)
+
+
+def _project_np(p: np.ndarray, s: np.ndarray, x: float, y: float, lo: float, hi: float) -> tuple[float, float]:
+    """(s, squared distance) of the nearest foot point on the segments meeting [lo, hi] (the reference)."""
+    a = p[:-1]
+    ab = p[1:] - a
+    L2 = ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1]
+    t = np.where(L2 > 0, ((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / np.where(L2 > 0, L2, 1.0), 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    sp = s[:-1] + t * (s[1:] - s[:-1])
     # clamp each segment's foot point into the window, then take the nearest
     sp = np.clip(sp, np.maximum(s[:-1], lo), np.minimum(s[1:], hi))
     ok = (s[1:] >= lo) & (s[:-1] <= hi)
@@ -40,20 +53,20 @@ def project(route: Route, xy, s_min: float = 0.0, s_max: float = math.inf) -> tu
     tt = np.where(seg_len > 0, (sp - s[:-1]) / np.where(seg_len > 0, seg_len, 1.0), 0.0)
     fx = a[:, 0] + tt * ab[:, 0]
     fy = a[:, 1] + tt * ab[:, 1]
-    d2 = np.where(ok, (fx - x) ** 2 + (fy - y) ** 2, np.inf)
+    d2 = np.where(ok, (fx - x) * (fx - x) + (fy - y) * (fy - y), np.inf)
     i = int(np.argmin(d2))
-    return float(sp[i]), math.sqrt(float(d2[i]))
+    return float(sp[i]), float(d2[i])
 
 
 def point_at(route: Route, s: float) -> tuple[float, float]:
     """The route point at arc length ``s`` (m), clamped to the route's ends."""
-    s = min(max(float(s), 0.0), route.length)
-    i = int(np.searchsorted(route.s, s, side="right")) - 1
-    i = min(max(i, 0), len(route.s) - 2)
-    s0, s1 = route.s[i], route.s[i + 1]
+    s_list, pts = route.lists
+    s = min(max(float(s), 0.0), s_list[-1])
+    i = min(max(bisect.bisect_right(s_list, s) - 1, 0), len(s_list) - 2)
+    s0, s1 = s_list[i], s_list[i + 1]
     t = (s - s0) / (s1 - s0) if s1 > s0 else 0.0
-    a, b = route.points[i], route.points[i + 1]
-    return (float(a[0] + t * (b[0] - a[0])), float(a[1] + t * (b[1] - a[1])))
+    (ax, ay), (bx, by) = pts[i], pts[i + 1]
+    return (ax + t * (bx - ax), ay + t * (by - ay))
 
 
 def remaining(route: Route, s: float) -> float:
@@ -92,9 +105,31 @@ def line_of_sight(costmap: CostMap, a, b, *, leaving: bool = False) -> bool:
     of a (the way out, not a slide along the wall), never through an obstacle cell, and never into the
     lethal band again after that.
     """
-    ix, iy, inside, t = _cells_on(costmap, a, b)
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    g = costmap.__dict__.get("_sight")
+    if g is None or g[0] != costmap.version:
+        x0, y0 = costmap.origin
+        h, w = costmap.shape
+        r = costmap.resolution
+        box = (x0 - r, x0 + (w + 1) * r, y0 - r, y0 + (h + 1) * r)
+        g = (costmap.version, box, 1.5 * costmap.r_lethal + r, (costmap.lethal, costmap.blocked, w, h, x0, y0, r))
+        costmap._sight = g  # the arguments of the compiled call, kept until the cost map changes
+    _, (xa, xb, ya, yb), leave, args = g
+    # an end a cell or more off the grid: the piece next to it is off the grid (answered here, so the
+    # compiled path never sees a segment longer than the grid)
+    if not (xa <= ax <= xb and ya <= ay <= yb and xa <= bx <= xb and ya <= by <= yb):
+        return False
+    limit = leave if leaving else -1.0
+    if _c is not None:
+        return _c.line_of_sight(*args, ax, ay, bx, by, limit)
+    return _line_of_sight_np(costmap, ax, ay, bx, by, limit)
+
+
+def _line_of_sight_np(costmap: CostMap, ax: float, ay: float, bx: float, by: float, limit: float) -> bool:
+    """The reference of line_of_sight; limit < 0: strict, else the leaving rule with that stretch (m)."""
+    ix, iy, inside, t = _cells_on(costmap, (ax, ay), (bx, by))
     bad = costmap.lethal[iy, ix] | ~inside
-    if not leaving:
+    if limit < 0.0:
         return not bool(bad.any())
     if (costmap.blocked[iy, ix] & inside).any() or not inside.all():
         return False
@@ -102,8 +137,8 @@ def line_of_sight(costmap: CostMap, a, b, *, leaving: bool = False) -> bool:
     if free.size == 0:
         return False
     # the way out of the band must be short (about its width): not a slide along the wall inside it
-    length = math.hypot(float(b[0]) - float(a[0]), float(b[1]) - float(a[1]))
-    if t[free[0]] * length > 1.5 * costmap.r_lethal + costmap.resolution:
+    dx, dy = bx - ax, by - ay
+    if t[free[0]] * math.sqrt(dx * dx + dy * dy) > limit:
         return False
     return not bool(bad[free[0]:].any())
 
