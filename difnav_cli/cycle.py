@@ -143,8 +143,15 @@ class ControlCycle:
         self.fusion.reset()
         self.limiter.reset()
 
-    def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float]) -> StepRecord:
-        """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord."""
+    def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float], *,
+             target: tuple[float, float] | None = None,
+             override: tuple[float, float] | None = None) -> StepRecord:
+        """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord.
+
+        target: the point the controllers steer to (the navigator's sub-goal; default the goal);
+        the goal alone decides distance_to_goal and goal_reached. override: a (v m/s, w rad/s) that
+        replaces the fused command (the navigator's recovery), still under the limits.
+        """
         held = self.hold.update(ranges)
         f = extract_features(held, self.sonar.max_range)
         R = self.supervisor.covariances(f.d_min, f.side_product, f.side_min)
@@ -152,7 +159,7 @@ class ControlCycle:
             R = tuple(float(r) for r in R)
         else:
             R = tuple(float(R[i]) for i in self._perm)
-        situation = Situation(features=f, pose=pose, goal=goal)
+        situation = Situation(features=f, pose=pose, goal=goal if target is None else target)
         proposals = tuple(c.propose(situation) for c in self.controllers)
         result = self.fusion.fuse(proposals, R)
         distance = math.hypot(goal[0] - pose.x, goal[1] - pose.y)
@@ -162,7 +169,8 @@ class ControlCycle:
             command = (0.0, 0.0)
             self.limiter.reset()
         else:
-            command = self.limiter.apply(result.v, result.w)
+            v, w = (result.v, result.w) if override is None else override
+            command = self.limiter.apply(v, w)
         return StepRecord(features=f, names=self.names, proposals=proposals, R=R, fusion=result, command=command,
                           distance_to_goal=distance, goal_reached=reached,
                           scale_v=self.robot.v_max * self.robot.v_max,

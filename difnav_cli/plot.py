@@ -116,8 +116,26 @@ def path_limits(xy: np.ndarray, goal: Sequence[float] | None = None,
     return lims[0], lims[1]
 
 
+def _draw_navigation(ax, routes=None, events=None, learned=None) -> None:
+    """The navigator's routes (the last one bold, earlier ones faint), its learned obstacles and its
+    recovery events (m)."""
+    if learned is not None and len(learned):
+        ax.scatter(learned[:, 0], learned[:, 1], s=3, marker="s", color="tab:orange", alpha=0.6,
+                   label="learned obstacles")
+    for k, (_t, route) in enumerate(routes or ()):
+        pts = np.asarray(route.points, dtype=float).reshape(-1, 2)
+        last = k == len(routes) - 1
+        ax.plot(pts[:, 0], pts[:, 1], color="tab:purple", linewidth=1.2 if last else 0.5,
+                alpha=0.9 if last else 0.25, linestyle="--", label="route (last plan)" if last else None)
+    starts = [pose for pose, e in (events or ()) if e[0] == "recovery_start"]
+    if starts:
+        ax.scatter([p.x for p in starts], [p.y for p in starts], s=40, marker="x", color="red", zorder=5,
+                   label="recovery started")
+
+
 def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np.ndarray, names: Sequence[str],
-                R: np.ndarray, title: str = "", goal: Sequence[float] | None = None) -> None:
+                R: np.ndarray, title: str = "", goal: Sequence[float] | None = None, routes=None, events=None,
+                learned=None) -> None:
     """Save the two-panel figure. t (s, n), xy (m, n x 2), lead (index into names, n), R (n x k, unscaled).
 
     ``goal`` (x, y in m) is marked when there is no world (whose own goal is drawn otherwise): a live
@@ -127,6 +145,7 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
     fig, (ax, axr) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
     if world is not None:
         _draw_world(ax, world)
+    _draw_navigation(ax, routes, events, learned)
     for k, name in enumerate(names):
         mask = lead == k
         if mask.any():
@@ -153,8 +172,10 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
     _save(plt, fig, path)
 
 
-def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "") -> None:
-    """Plot from in-memory (t, pose, StepRecord) triples of a simulated run."""
+def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "", routes=None, events=None,
+             learned=None) -> None:
+    """Plot from in-memory (t, pose, StepRecord) triples of a simulated run; with the navigator, its
+    routes [(t, Route)], events [(pose, event)] and learned cells (n, 2) m."""
     if not steps:
         raise DifnavError("nothing to plot: the run has no steps")
     names = steps[0][2].names
@@ -162,7 +183,7 @@ def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "") -
     xy = np.array([(s[1].x, s[1].y) for s in steps])
     lead = np.array([int(np.argmax(s[2].share_w)) for s in steps])
     R = np.array([s[2].R for s in steps])
-    plot_series(path, world, t, xy, lead, names, R, title)
+    plot_series(path, world, t, xy, lead, names, R, title, routes=routes, events=events, learned=learned)
 
 
 def plot_log(path: str | Path, log, world=None) -> None:

@@ -56,6 +56,17 @@ def record_to_log(rec: Any) -> dict:
     }
 
 
+def nav_to_log(nav: Any) -> dict:
+    """The navigator's fields of a step (README "Run log format"): nav {target [x, y] m, state,
+    remaining m (null without a route), events [[kind, ...], ...]}, and route [[x, y], ...] m on the
+    steps that replanned."""
+    out: dict = {"nav": {"target": [nav.target[0], nav.target[1]], "state": nav.state,
+                         "remaining": nav.remaining, "events": [list(e) for e in nav.events]}}
+    if nav.route is not None:
+        out["route"] = [[round(float(x), 3), round(float(y), 3)] for x, y in nav.route.points]
+    return out
+
+
 class RunLogWriter:
     """Appends records to a JSONL file, flushing each line. Use as a context manager."""
 

@@ -19,8 +19,15 @@ from rich.text import Text
 from difnav_cli.sim.indexes import PAPER_TABLE3, Indexes
 
 
-def step_table(rec: Any, t: float, pose: tuple[float, float, float], status: str = "") -> Group:
-    """Rich renderable of one control cycle: ``rec`` is a StepRecord, t in s, pose (m, m, rad)."""
+def nav_text(nav: Any) -> str:
+    """The navigator's line: its state, the sub-goal (m) and the route length left (m)."""
+    left = f"{nav.remaining:5.2f} m" if math.isfinite(nav.remaining) else "-"
+    return f"nav {nav.state} sub-goal ({nav.target[0]:.2f}, {nav.target[1]:.2f}) route left {left}"
+
+
+def step_table(rec: Any, t: float, pose: tuple[float, float, float], status: str = "", nav: Any = None) -> Group:
+    """Rich renderable of one control cycle: ``rec`` is a StepRecord, t in s, pose (m, m, rad); ``nav``
+    the navigator's NavStep, if any."""
     f = rec.features
     head = Text.assemble(
         ("t ", "dim"), f"{t:6.1f} s  ",
@@ -41,13 +48,15 @@ def step_table(rec: Any, t: float, pose: tuple[float, float, float], status: str
     table.add_row("(prior)", "", "", "", "", "", f"{rec.prior_share_v:.2f}", f"{rec.prior_share_w:.2f}", style="dim")
     table.add_row("fused", f"{rec.fused[0]:+.3f}", f"{rec.fused[1]:+.3f}", "", "", "", "", "", style="bold")
     table.add_row("command", f"{rec.command[0]:+.3f}", f"{rec.command[1]:+.3f}", "", "", "", "", "", style="bold cyan")
+    if nav is not None:
+        return Group(head, Text(nav_text(nav), style="bold magenta"), table)
     return Group(head, table)
 
 
-def plain_line(rec: Any, t: float, pose: tuple[float, float, float]) -> str:
+def plain_line(rec: Any, t: float, pose: tuple[float, float, float], nav: Any = None) -> str:
     """One line per report for non-terminal output."""
     lead = max(range(len(rec.names)), key=lambda i: rec.share_w[i]) if rec.names else -1
-    return (f"t={t:6.1f}s x={pose[0]:6.2f} y={pose[1]:6.2f} th={math.degrees(pose[2]):7.1f}deg "
+    return ((nav_text(nav) + " " if nav is not None else "") +f"t={t:6.1f}s x={pose[0]:6.2f} y={pose[1]:6.2f} th={math.degrees(pose[2]):7.1f}deg "
             f"goal={rec.distance_to_goal:5.2f}m v={rec.command[0]:+.3f} w={rec.command[1]:+.3f} "
             f"lead={rec.names[lead] if lead >= 0 else '-'} "
             + " ".join(f"R[{n}]={r:.3g}" for n, r in zip(rec.names, rec.R)))
@@ -74,17 +83,17 @@ class LiveView:
         return self
 
     def update(self, rec: Any, t: float, pose: tuple[float, float, float], status: str = "",
-               force: bool = False) -> None:
+               force: bool = False, nav: Any = None) -> None:
         if not self.enabled:
             return
         if self._live is not None:
             now = time.monotonic()
             if force or now - self._last_draw >= self.period:
-                self._live.update(step_table(rec, t, pose, status), refresh=True)
+                self._live.update(step_table(rec, t, pose, status, nav), refresh=True)
                 self._last_draw = now
         elif force or t - self._last_plain >= self.plain_every - 1e-9:
             # markup=False: "R[corridor]=..." is text, not a rich style tag (which would be swallowed)
-            self.console.print(plain_line(rec, t, pose), highlight=False, soft_wrap=True, markup=False)
+            self.console.print(plain_line(rec, t, pose, nav), highlight=False, soft_wrap=True, markup=False)
             self._last_plain = t
 
     def __exit__(self, *exc: object) -> None:

@@ -13,6 +13,7 @@ from rich.console import Console
 from difnav_cli import __version__
 from difnav_cli.cli.common import check_outputs, cli_errors, finite, rules_file, world_file
 from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
 
 
@@ -38,10 +39,13 @@ def sim(
                                                 help="Sonar Gaussian range noise, m (overrides the world's)."),
     dropout: Optional[float] = typer.Option(None, "--dropout", min=0.0, max=1.0, help="Probability a sonar reading is lost (overrides the world's)."),
     specular_deg: Optional[float] = typer.Option(None, "--specular-deg", min=0.1, max=90.0, help="Incidence beyond which a ray gets no echo, deg; 90 = never (overrides the world's)."),
+    plan: bool = typer.Option(False, "--plan", help="Navigate: plan a route on the map and steer the controllers along it, with recovery when stuck (on by default with a rule base that has a 'navigator:' block, e.g. rules/navigate.yaml)."),
+    map_: str = typer.Option("world", "--map", metavar="world|none", help="What the navigator knows: 'world' (the world's map) or 'none' (only what its sonar has seen). Implies --plan."),
 ) -> None:
     """Simulate the robot in the --world file under a rule base and report the paper's indexes (Table 3).
 
-    Exit codes: 0 goal reached, 3 collision, 4 time limit, 7 left the map's bounds, 130 Ctrl-C, 143 SIGTERM, 1 invalid files or an unreachable goal, 2 usage/I-O.
+    Exit codes: 0 goal reached, 3 collision, 4 time limit, 6 stuck (the navigator's recoveries failed), 7 left
+    the map's bounds, 130 Ctrl-C, 143 SIGTERM, 1 invalid files or an unreachable goal, 2 usage/I-O.
     """
     from difnav_cli.config.rulebase import load_rulebase
     from difnav_cli.runlog import RunLogWriter
@@ -50,6 +54,9 @@ def sim(
 
     console = Console(highlight=False)
     with cli_errors():
+        if map_ not in ("world", "none"):
+            raise DifnavError(f"--map: expected 'world' or 'none', but got {map_!r}")
+        plan = plan or map_ == "none"
         rules_path = rules_file(rules)
         world = world_file(world)
         plot = check_outputs(log, plot, world, rules_path)
@@ -60,7 +67,8 @@ def sim(
         if overrides:
             w = replace(w, sonar=replace(w.sonar, **overrides))
         simulation = Simulation.create(w, rb, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
-                                       fusion=fusion, keep_samples=plot is not None)
+                                       fusion=fusion, keep_samples=plot is not None, plan=plan,
+                                       use_map=map_ == "world")
         writer = RunLogWriter(log) if log else None
     stop = StopSignals().__enter__()  # first Ctrl-C / SIGTERM ends the run; later ones cannot cut the ending
     try:
@@ -69,7 +77,8 @@ def sim(
                           ideal_sonar=ideal_sonar, sonar_noise=w.sonar.__dict__,
                           sonar_model=simulation.sonar.resolution(), fusion=fusion or rb.fusion.type, period=simulation.period,
                           goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
-                          max_time=simulation.max_time, controllers=list(simulation.cycle.names))
+                          max_time=simulation.max_time, controllers=list(simulation.cycle.names),
+                          navigator=simulation.navigator.header() if simulation.navigator else None)
         wall0 = time.monotonic()
         with LiveView(console, enabled=not no_live) as view:
             try:
@@ -77,7 +86,8 @@ def sim(
                     s = simulation.step()
                     if writer:
                         writer.step(s.to_log())
-                    view.update(s.record, s.t, (s.pose.x, s.pose.y, s.pose.theta), force=simulation.done)
+                    view.update(s.record, s.t, (s.pose.x, s.pose.y, s.pose.theta), force=simulation.done,
+                                nav=s.nav)
                     if not fast:
                         lag = wall0 + simulation.t - time.monotonic()
                         if lag > 0:
@@ -94,7 +104,10 @@ def sim(
             with cli_errors():
                 from difnav_cli.plot import plot_run
 
-                plot_run(plot, w, [(s.t, s.pose, s.record) for s in result.samples], title=f"{w.name}, seed {seed}: {result.outcome}")
+                plot_run(plot, w, [(s.t, s.pose, s.record) for s in result.samples],
+                         title=f"{w.name}, seed {seed}: {result.outcome}", routes=simulation.routes,
+                         events=[(s.pose, e) for s in result.samples if s.nav is not None for e in s.nav.events],
+                         learned=simulation.navigator.learned_cells() if simulation.navigator else None)
                 console.print(f"plot: {plot}")
     finally:
         stop.__exit__()

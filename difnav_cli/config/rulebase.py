@@ -12,6 +12,9 @@ File layout (see rules/paper.yaml, which comments every key):
     fuzzy:       conjunction, singletons, inputs (d_min, side_product, side_min) with sets, tables
     controllers: instance name -> {type: <registered controller>, <its Params fields>}
     fusion:      {type: <registered strategy>, <its Params fields>}
+    navigator:   optional; NavigatorParams fields plus costmap:, occupancy:, recovery: blocks
+                 (difnav_cli/navigator/navigator.py). Present = route planning on; absent = the
+                 paper's purely reactive architecture.
 
 Two passes, one report: structure (types, keys, ranges) while walking, then cross-references (set
 names, controllers vs tables) and the checks of ``config/lint.py``.
@@ -69,6 +72,9 @@ class RuleBase:
     robot: RobotParams
     sonar: SonarParams
     description: str = ""
+    #: NavigatorSpec (difnav_cli/navigator/navigator.py) or None: no ``navigator:`` block, the paper's
+    #: reactive architecture.
+    navigator: Any = None
 
     def controller(self, name: str) -> ControllerSpec:
         for c in self.controllers:
@@ -103,7 +109,7 @@ def load_rulebase(path: str | os.PathLike) -> RuleBase:
 
 def parse_rulebase(reader: Reader) -> RuleBase | None:
     """Walk the reader's document; record diagnostics; return the RuleBase when there is no error."""
-    top = reader.mapping(reader.root, "", required=("fuzzy", "controllers", "fusion"), optional=("description", "robot", "sonar"))
+    top = reader.mapping(reader.root, "", required=("fuzzy", "controllers", "fusion"), optional=("description", "robot", "sonar", "navigator"))
     if top is None:
         return None
     description = (reader.string(top.get("description"), "description") or "") if "description" in top else ""
@@ -112,6 +118,7 @@ def parse_rulebase(reader: Reader) -> RuleBase | None:
     fuzzy = _read_fuzzy(reader, top.get("fuzzy"), sonar) if "fuzzy" in top else None
     controllers = _read_controllers(reader, top.get("controllers")) if "controllers" in top else None
     fusion = _read_fusion(reader, top.get("fusion")) if "fusion" in top else None
+    navigator = _read_navigator(reader, top.get("navigator")) if "navigator" in top else None
     # cross-references (e): every table output has a block, every block a table
     if fuzzy is not None and controllers is not None:
         _check_controllers_vs_tables(reader, top, fuzzy, controllers)
@@ -121,7 +128,21 @@ def parse_rulebase(reader: Reader) -> RuleBase | None:
     lint.check_plausibility(reader, robot, sonar, blocks, top.get("robot"), top.get("sonar"))
     if reader.has_errors or fuzzy is None or controllers is None or fusion is None:
         return None
-    return RuleBase(reader.file, fuzzy, tuple(controllers), fusion, robot, sonar, description)
+    return RuleBase(reader.file, fuzzy, tuple(controllers), fusion, robot, sonar, description, navigator)
+
+
+def _read_navigator(r: Reader, node: Node) -> Any:
+    """The ``navigator:`` block -> NavigatorSpec (its top-level keys and one block per part)."""
+    from difnav_cli.navigator.navigator import NAVIGATOR_BLOCKS, NavigatorParams, NavigatorSpec
+    from difnav_cli.navigator.planners import PLANNERS
+
+    params = r.read_params(node, NavigatorParams, "navigator", reserved=tuple(NAVIGATOR_BLOCKS))
+    pnode = child(node, "planner")
+    if pnode is not None and params.planner not in PLANNERS:
+        r.name(pnode, "navigator.planner", PLANNERS)  # E007 with the known names
+    parts = {key: r.read_params(child(node, key), cls, f"navigator.{key}") if child(node, key) is not None
+             else cls() for key, cls in NAVIGATOR_BLOCKS.items()}
+    return NavigatorSpec(params, **parts)
 
 
 # -- fuzzy ---------------------------------------------------------------------------------------

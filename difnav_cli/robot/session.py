@@ -15,11 +15,19 @@ from typing import Callable
 
 from difnav_cli.cycle import ControlCycle
 from difnav_cli.robot.link import LinkError, LinkStats, RobotLink, RobotState
-from difnav_cli.runlog import RunLogWriter, record_to_log
+from difnav_cli.geometry import Pose
+from difnav_cli.runlog import RunLogWriter, nav_to_log, record_to_log
 from difnav_cli.sim.indexes import IndexAccumulator, Indexes
 
 #: Outcomes of a live session and the CLI exit code of each.
-EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "no_sonar": 5, "interrupted": 130}
+EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "no_sonar": 5, "stuck": 6, "interrupted": 130}
+
+
+def to_frame(frame: Pose, odo: Pose) -> Pose:
+    """The odometry pose (m, rad; (0, 0, 0) where the robot started) in the frame where the start is
+    ``frame``: rotate by frame.theta, then shift to (frame.x, frame.y)."""
+    c, s = math.cos(frame.theta), math.sin(frame.theta)
+    return Pose(frame.x + c * odo.x - s * odo.y, frame.y + s * odo.x + c * odo.y, frame.theta + odo.theta)
 
 
 @dataclass
@@ -51,6 +59,8 @@ def run_session(
     no_sonar_after: float = 2.0,
     on_cycle: Callable[[object, float, RobotState], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
+    navigator=None,
+    frame: Pose | None = None,
 ) -> SessionResult:
     """Drive the robot behind ``link`` (not yet opened) to ``goal`` (m, odometry frame).
 
@@ -58,6 +68,10 @@ def run_session(
     placeholder 5 m ranges for free space and drive blind); none within ``no_sonar_after`` s of the
     first SIP ends the session as ``no_sonar``. A sonar never read counts as no reading in the safety
     index, not as 5 m.
+
+    With a map, ``frame`` is the robot's start pose in the map frame (m, rad): the odometry pose is
+    carried into that frame, ``goal`` is in it, and ``navigator`` (a Navigator on that map, or None)
+    chooses the sub-goal; its ``stuck`` ends the session with zero velocity.
     """
     acc = IndexAccumulator()
     latencies: list[float] = []
@@ -87,7 +101,13 @@ def run_session(
                     if t0 is None:
                         t0 = state.t
                     t = state.t - t0
-                    rec = cycle.step(state.ranges, state.pose, goal)
+                    pose = state.pose if frame is None else to_frame(frame, state.pose)
+                    nav = None
+                    if navigator is None:
+                        rec = cycle.step(state.ranges, pose, goal)
+                    else:
+                        nav = navigator.update(t, pose, state.ranges)
+                        rec = cycle.step(state.ranges, pose, goal, target=nav.target, override=nav.override)
                     heard = [math.isfinite(a) for a in state.ages]
                     if not any(heard):
                         link.send_velocity(0.0, 0.0)
@@ -106,18 +126,23 @@ def run_session(
                     elif rec.goal_reached:
                         link.send_velocity(0.0, 0.0)
                         outcome = "goal"
+                    elif nav is not None and nav.state == "STUCK":
+                        link.send_velocity(0.0, 0.0)
+                        outcome = "stuck"
+                        message = f"stuck at t = {t:.1f} s: the navigator's recoveries made no progress"
                     else:
                         link.send_velocity(rec.command[0], rec.command[1])
                     latencies.append((link.clock() - state.t) * 1000.0)
-                    acc.add(t, state.pose.x, state.pose.y, state.pose.theta,
+                    acc.add(t, pose.x, pose.y, pose.theta,
                             [r if h else math.inf for r, h in zip(state.ranges, heard)])
                     if log is not None:
-                        log.step({"t": round(t, 4), "pose": [state.pose.x, state.pose.y, state.pose.theta],
+                        log.step({"t": round(t, 4), "pose": [pose.x, pose.y, pose.theta],
                                   "sonar": list(state.ranges), "sonar_age": list(state.ages), "seq": state.seq,
-                                  "stalled": state.stalled, **record_to_log(rec)})
+                                  "stalled": state.stalled, **record_to_log(rec),
+                                  **(nav_to_log(nav) if nav is not None else {})})
                     if on_cycle:
                         on_cycle(rec, t, state)
-                    if outcome in ("stall", "goal"):
+                    if outcome in ("stall", "goal", "stuck"):
                         break
                     if max_time is not None and t >= max_time:
                         outcome = "timeout"

@@ -16,15 +16,15 @@ import numpy as np
 
 from difnav_cli.cycle import ControlCycle
 from difnav_cli.geometry import Pose
-from difnav_cli.runlog import record_to_log
+from difnav_cli.runlog import nav_to_log, record_to_log
 from difnav_cli.sim.indexes import IndexAccumulator, Indexes
 from difnav_cli.sim.kinematics import Odometry, RobotBody
 from difnav_cli.sim.sonar_model import SonarModel
 
 #: Outcomes of an episode and the CLI exit code of each.
 #: ``left_map``: the robot's centre went beyond an ARIA map's bounds (unknown space, not an obstacle).
-#: Exit 6 is kept for the navigator's ``stuck``.
-EXIT_CODES = {"goal": 0, "collision": 3, "timeout": 4, "left_map": 7, "interrupted": 130}
+#: ``stuck``: the navigator's recoveries made no progress (the robot never stands still to the time limit).
+EXIT_CODES = {"goal": 0, "collision": 3, "timeout": 4, "stuck": 6, "left_map": 7, "interrupted": 130}
 
 
 @dataclass
@@ -36,10 +36,14 @@ class Sample:
     ranges: tuple[float, ...]
     clearance: float
     record: Any  # StepRecord
+    nav: Any = None  # NavStep of the navigator, or None without one
 
     def to_log(self) -> dict:
-        return {"t": round(self.t, 4), "pose": [self.pose.x, self.pose.y, self.pose.theta],
-                "sonar": list(self.ranges), "clearance": self.clearance, **record_to_log(self.record)}
+        out = {"t": round(self.t, 4), "pose": [self.pose.x, self.pose.y, self.pose.theta],
+               "sonar": list(self.ranges), "clearance": self.clearance, **record_to_log(self.record)}
+        if self.nav is not None:
+            out.update(nav_to_log(self.nav))
+        return out
 
 
 @dataclass
@@ -57,7 +61,8 @@ class Simulation:
     """A steppable episode. Build with ``Simulation.create(world, rulebase, seed=...)``."""
 
     def __init__(self, world, cycle: ControlCycle, sonar: SonarModel, body: RobotBody, robot_radius: float,
-                 period: float, max_time: float, keep_samples: bool = True, odometry: Odometry | None = None):
+                 period: float, max_time: float, keep_samples: bool = True, odometry: Odometry | None = None,
+                 navigator=None):
         self.world = world
         self.cycle = cycle
         self.sonar = sonar
@@ -73,11 +78,19 @@ class Simulation:
         self.acc = IndexAccumulator()
         self.samples: list[Sample] = []
         self.min_clearance = float("inf")
+        self.navigator = navigator
+        #: every route the navigator planned: (t s, Route), for the plot
+        self.routes: list = []
 
     @classmethod
     def create(cls, world, rulebase, *, seed: int = 0, ideal_sonar: bool = False, max_time: float | None = None,
-               fusion: str | None = None, keep_samples: bool = True) -> "Simulation":
-        """Episode of ``world`` under ``rulebase``; ``fusion`` overrides the rule base's strategy by name."""
+               fusion: str | None = None, keep_samples: bool = True, plan: bool = False,
+               use_map: bool = True) -> "Simulation":
+        """Episode of ``world`` under ``rulebase``; ``fusion`` overrides the rule base's strategy by name.
+
+        The navigator runs when the rule base has a ``navigator:`` block or ``plan`` is True (its
+        defaults then); ``use_map`` False gives it no map: it knows only what its sonar has seen.
+        """
         if fusion is not None and fusion != rulebase.fusion.type:
             from difnav_cli.config.rulebase import default_fusion_spec
             rulebase = replace(rulebase, fusion=default_fusion_spec(fusion))
@@ -88,8 +101,11 @@ class Simulation:
         body = RobotBody(world.start, rulebase.robot)
         odometry = Odometry(world.start, world.odometry, rng)
         limit = max_time if max_time is not None else world.time_limit
+        navigator = None
+        if rulebase.navigator is not None or plan:
+            navigator = make_navigator(world, rulebase, use_map=use_map)
         return cls(world, cycle, sonar, body, rulebase.robot.radius, rulebase.robot.period, limit, keep_samples,
-                   odometry)
+                   odometry, navigator)
 
     @property
     def done(self) -> bool:
@@ -99,11 +115,19 @@ class Simulation:
         """Run one control period; sets ``outcome`` when the episode ends."""
         pose = self.body.pose
         ranges = self.sonar.read_list(pose)  # plain floats: numpy scalars slow the cycle down
-        rec = self.cycle.step(ranges, self.odometry.pose, self.world.goal)
+        odo = self.odometry.pose
+        nav = None
+        if self.navigator is None:
+            rec = self.cycle.step(ranges, odo, self.world.goal)
+        else:
+            nav = self.navigator.update(self.t, odo, ranges)
+            if nav.route is not None:
+                self.routes.append((self.t, nav.route))
+            rec = self.cycle.step(ranges, odo, self.world.goal, target=nav.target, override=nav.override)
         # The body may not cross what is blocked (walls, and a map's forbidden lines and areas).
         clearance = self.world.blocked.clearance(pose.x, pose.y) - self.radius
         self.min_clearance = min(self.min_clearance, clearance)
-        sample = Sample(self.t, pose, ranges, clearance, rec)
+        sample = Sample(self.t, pose, ranges, clearance, rec, nav)
         self.acc.add(self.t, pose.x, pose.y, pose.theta, ranges, clearance)
         if self.keep:
             self.samples.append(sample)
@@ -115,6 +139,9 @@ class Simulation:
             return sample
         if clearance < 0.0:
             self.outcome = "collision"
+            return sample
+        if nav is not None and nav.state == "STUCK":
+            self.outcome = "stuck"
             return sample
         if self.t >= self.max_time - 1e-9:
             self.outcome = "timeout"
@@ -131,12 +158,26 @@ class Simulation:
         return EpisodeResult(self.outcome or "interrupted", self.acc.result(), self.samples)
 
 
+def make_navigator(world, rulebase, *, use_map: bool = True):
+    """The navigator of a simulated run: the rule base's ``navigator:`` block (defaults if it has none)
+    on the world's grid, with the world's blocked cells (walls, forbidden lines) as its map, or no map."""
+    from difnav_cli.navigator.navigator import GridGeometry, Navigator, NavigatorSpec
+
+    spec = rulebase.navigator if rulebase.navigator is not None else NavigatorSpec()
+    blocked = getattr(world, "blocked", None)
+    if blocked is None:
+        blocked = world.grid
+    geometry = GridGeometry(blocked.occ.shape, blocked.resolution, tuple(blocked.origin))
+    return Navigator(spec, rulebase.robot, geometry, blocked.occ if use_map else None, world.goal)
+
+
 def run_episode(world, rulebase, *, seed: int = 0, ideal_sonar: bool = False, max_time: float | None = None,
                 fusion: str | None = None, keep_samples: bool = False,
-                on_sample: Callable[[Sample], None] | None = None) -> EpisodeResult:
+                on_sample: Callable[[Sample], None] | None = None, plan: bool = False,
+                use_map: bool = True) -> EpisodeResult:
     """Run an episode to its end and return its outcome and indexes."""
     sim = Simulation.create(world, rulebase, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
-                            fusion=fusion, keep_samples=keep_samples)
+                            fusion=fusion, keep_samples=keep_samples, plan=plan, use_map=use_map)
     while not sim.done:
         s = sim.step()
         if on_sample is not None:

@@ -1,0 +1,222 @@
+"""The navigator: map -> route -> sub-goal, above the paper's fused controllers.
+
+Each control cycle it turns (pose, sonar) into the point the controllers are told to go to:
+
+    map obstacles + learned obstacles -> cost map -> route (replanned on a timer, off the route,
+    or when a learned obstacle cuts it) -> sub-goal on the route ~lookahead ahead, in line of sight
+
+The supervisor, the controllers and the fusion keep their contracts: the navigator changes only the
+goal they see. The one exception is recovery: when the route length left stops falling for a few
+seconds, the recovery state machine (navigator/recovery.py) commands a turn in place and a slow
+back-off itself, marks the blocking cells and forces a replan; after repeated failures the run
+ends as ``stuck``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple, Sequence
+
+import numpy as np
+
+from difnav_cli.config.fields import param
+from difnav_cli.geometry import Pose
+from difnav_cli.navigator.costmap import CostMap, CostMapParams
+from difnav_cli.navigator.occupancy import LearnedGrid, OccupancyParams
+from difnav_cli.navigator.planners import PLANNERS
+from difnav_cli.navigator.recovery import Recovery, RecoveryParams
+from difnav_cli.navigator import route as routes
+from difnav_cli.params import RobotParams
+
+
+@dataclass(frozen=True)
+class NavigatorParams:
+    """The route follower's own settings (the ``navigator:`` block's top-level keys)."""
+
+    planner: str = param("astar", doc="route planner by its registered name (astar, dijkstra)")
+    lookahead: float = param(1.2, unit="m", gt=0.0, le=10.0,
+                             doc="the sub-goal is the route point this far ahead of the robot's projection "
+                                 "on the route (pulled back until it is in line of sight)")
+    replan_period: float = param(1.0, unit="s", gt=0.0, doc="replan at least this often")
+    off_route: float = param(0.35, unit="m", gt=0.0,
+                             doc="replan at once when the robot is farther than this from its route")
+    learn: bool = param(True, doc="learn obstacles the map lacks from the sonar (occupancy grid with decay)")
+    recover: bool = param(True, doc="detect 'no progress' and run the recovery behaviours; off = never stuck")
+
+
+@dataclass(frozen=True)
+class NavigatorSpec:
+    """A validated ``navigator:`` block: its own params and those of each part."""
+
+    params: NavigatorParams = field(default_factory=NavigatorParams)
+    costmap: CostMapParams = field(default_factory=CostMapParams)
+    occupancy: OccupancyParams = field(default_factory=OccupancyParams)
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
+
+
+#: The parts of a ``navigator:`` block, by their YAML key.
+NAVIGATOR_BLOCKS = {"costmap": CostMapParams, "occupancy": OccupancyParams, "recovery": RecoveryParams}
+
+
+class NavStep(NamedTuple):
+    """What the navigator decided in one cycle.
+
+    target: the sub-goal (x, y) m the controllers steer to; state: FOLLOW, ROTATE, BACK_OFF, REPLAN or
+    STUCK; remaining: route length left (m, inf without a route); override: (v m/s, w rad/s) that
+    replaces the fused command during a recovery, else None; events: recovery events of this cycle;
+    route: the new route when this cycle replanned, else None.
+    """
+
+    target: tuple[float, float]
+    state: str
+    remaining: float
+    override: tuple[float, float] | None
+    events: tuple
+    route: Any
+
+
+@dataclass(frozen=True)
+class GridGeometry:
+    """Where the planning grid lies: shape (ny, nx), cell size (m), origin (x0, y0) m of cell (0, 0)."""
+
+    shape: tuple[int, int]
+    resolution: float
+    origin: tuple[float, float]
+
+    @classmethod
+    def around(cls, points: Sequence[tuple[float, float]], margin: float, resolution: float) -> "GridGeometry":
+        """A grid covering ``points`` plus ``margin`` (m) on every side (for a run without a map)."""
+        xs = [p[0] for p in points]
+        ys = [p[1] for p in points]
+        x0, y0 = min(xs) - margin, min(ys) - margin
+        nx = int(math.ceil((max(xs) + margin - x0) / resolution))
+        ny = int(math.ceil((max(ys) + margin - y0) / resolution))
+        return cls((ny, nx), resolution, (x0, y0))
+
+
+class Navigator:
+    """Route planning, sub-goal selection, learned obstacles and recovery for one run.
+
+    geometry: the planning grid; prior: the map's blocked cells (bool [iy, ix], forbidden lines and
+    areas included) or None for a run without a map (the sonar is then the only knowledge);
+    goal: the final goal (m).
+    """
+
+    def __init__(self, spec: NavigatorSpec, robot: RobotParams, geometry: GridGeometry,
+                 prior: np.ndarray | None, goal: tuple[float, float]):
+        self.spec = spec
+        self.p = spec.params
+        self.robot = robot
+        self.geometry = geometry
+        self.goal = (float(goal[0]), float(goal[1]))
+        ny, nx = geometry.shape
+        self.prior = prior if prior is not None else np.zeros((ny, nx), dtype=bool)
+        self.has_map = prior is not None
+        self.planner = PLANNERS.get(self.p.planner)()
+        self.learned = LearnedGrid(geometry.shape, geometry.resolution, geometry.origin, spec.occupancy,
+                                   prior if prior is not None else None)
+        self.recovery = Recovery(spec.recovery, robot)
+        self.reset()
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self.route = None
+        self.costmap: CostMap | None = None
+        self._learned_version = -1
+        self._last_plan = -math.inf
+        self._force = True
+        self.replans = 0
+        self.recovery.reset()
+        self.state = "FOLLOW"
+
+    def _blocked(self) -> np.ndarray:
+        if not self.p.learn:
+            return self.prior
+        return self.prior | self.learned.blocked()
+
+    def _costmap(self) -> CostMap:
+        version = self.learned.version if self.p.learn else 0
+        if self.costmap is None or version != self._learned_version:
+            g = self.geometry
+            self.costmap = CostMap.build(self._blocked(), g.resolution, g.origin, self.robot.radius,
+                                         self.spec.costmap)
+            self._learned_version = version
+        return self.costmap
+
+    def plan(self, xy: tuple[float, float]):
+        """Plan a route from ``xy`` to the goal on the current knowledge; None when there is none."""
+        cm = self._costmap()
+        r = self.planner.plan(cm, xy, self.goal)
+        if r is None and self.p.learn and self.learned.version > 0:
+            # learned obstacles may close the only way (a person who stood in a door): forget them, retry
+            self.learned.forget()
+            cm = self._costmap()
+            r = self.planner.plan(cm, xy, self.goal)
+        return r
+
+    def _needs_replan(self, t: float, off: float) -> bool:
+        if self._force or self.route is None:
+            return True
+        if t - self._last_plan >= self.p.replan_period:
+            return True
+        if off > self.p.off_route:
+            return True
+        return False
+
+    def header(self) -> dict:
+        """The settings of this navigator for a run log's header (every part's parameters)."""
+        from dataclasses import asdict
+
+        g = self.geometry
+        return {"map": "world" if self.has_map else "none", "grid": {"shape": list(g.shape),
+                "resolution": g.resolution, "origin": list(g.origin)},
+                **{k: asdict(v) for k, v in (("params", self.p), ("costmap", self.spec.costmap),
+                                               ("occupancy", self.spec.occupancy),
+                                               ("recovery", self.spec.recovery))}}
+
+    def learned_cells(self) -> np.ndarray:
+        """(n, 2) centres (m) of the cells learned as blocked that the map does not have, for the plot."""
+        extra = self.learned.blocked() & ~self.prior
+        iy, ix = np.nonzero(extra)
+        g = self.geometry
+        return np.column_stack([g.origin[0] + (ix + 0.5) * g.resolution, g.origin[1] + (iy + 0.5) * g.resolution])
+
+    # -- the cycle ----------------------------------------------------------------------------
+    def update(self, t: float, pose: Pose, ranges: Sequence[float]) -> NavStep:
+        """One cycle at time ``t`` (s): pose (m, rad, the frame of the map), 16 ranges (m)."""
+        xy = (pose.x, pose.y)
+        if self.p.learn:
+            self.learned.update(pose, ranges, t)
+        off = 0.0
+        if self.route is not None:
+            s, off = routes.project(self.route, xy)
+        new_route = None
+        if self._needs_replan(t, off):
+            r = self.plan(xy)
+            self._last_plan = t
+            self._force = False
+            self.replans += 1
+            if r is not None:
+                self.route = new_route = r
+        if self.route is None:
+            # no way known: steer straight at the goal and let recovery (or the time limit) decide
+            target, remaining = self.goal, math.inf
+        else:
+            s, off = routes.project(self.route, xy)
+            remaining = routes.remaining(self.route, s) + off
+            target = routes.carrot(self.route, s, self.p.lookahead, self._costmap())
+        override = None
+        events: tuple = ()
+        state = "FOLLOW"
+        if self.p.recover:
+            d = self.recovery.update(t, remaining if math.isfinite(remaining) else
+                                     math.hypot(self.goal[0] - pose.x, self.goal[1] - pose.y), ranges, pose)
+            state, override, events = d.state, d.override, tuple(d.events)
+            for ev in events:
+                if ev[0] == "mark_blocked":
+                    self.learned.mark(ev[1], ev[2], ev[3])
+                elif ev[0] == "replan":
+                    self._force = True
+        self.state = state
+        return NavStep(target, state, remaining, override, events, new_route)
