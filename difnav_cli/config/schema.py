@@ -142,8 +142,20 @@ def rulebase_schema() -> dict:
             "controllers": {"type": "object", "additionalProperties": _component_schema(CONTROLLERS, "controller"),
                             "description": "instance name -> {type, parameters}"},
             "fusion": _component_schema(FUSIONS, "fusion strategy"),
+            "navigator": _navigator_schema(),
         },
     }
+
+
+def _navigator_schema() -> dict:
+    from difnav_cli.navigator.navigator import NAVIGATOR_BLOCKS, NavigatorParams
+    from difnav_cli.navigator.planners import PLANNERS
+
+    out = params_schema(NavigatorParams, extra={key: params_schema(cls) for key, cls in NAVIGATOR_BLOCKS.items()})
+    out["properties"]["planner"]["enum"] = sorted(PLANNERS.names())
+    out["description"] = ("route planning above the controllers (absent: the paper's reactive architecture): "
+                          + out.get("description", ""))
+    return out
 
 
 __all__ = ["rulebase_schema", "params_schema", "SCHEMA_ID"]
