@@ -27,7 +27,7 @@ from difnav_cli.navigator.occupancy import LearnedGrid, OccupancyParams
 from difnav_cli.navigator.planners import PLANNERS
 from difnav_cli.navigator.recovery import Recovery, RecoveryParams
 from difnav_cli.navigator import route as routes
-from difnav_cli.params import RobotParams
+from difnav_cli.params import RobotParams, SonarParams
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ class Navigator:
     """
 
     def __init__(self, spec: NavigatorSpec, robot: RobotParams, geometry: GridGeometry,
-                 prior: np.ndarray | None, goal: tuple[float, float]):
+                 prior: np.ndarray | None, goal: tuple[float, float], sonar: SonarParams | None = None):
         self.spec = spec
         self.p = spec.params
         self.robot = robot
@@ -115,18 +115,21 @@ class Navigator:
         self.has_map = prior is not None
         self.planner = PLANNERS.get(self.p.planner)()
         self.learned = LearnedGrid(geometry.shape, geometry.resolution, geometry.origin, spec.occupancy,
-                                   prior if prior is not None else None)
+                                   prior, sonar)
         self.recovery = Recovery(spec.recovery, robot)
         self.reset()
 
     # -- state --------------------------------------------------------------------------------
     def reset(self) -> None:
+        """Start of a run: no route, nothing learned, recovery in FOLLOW."""
         self.route = None
         self.costmap: CostMap | None = None
         self._learned_version = -1
         self._last_plan = -math.inf
         self._force = True
+        self._s = 0.0
         self.replans = 0
+        self.learned.reset()
         self.recovery.reset()
         self.state = "FOLLOW"
 
@@ -136,32 +139,36 @@ class Navigator:
         return self.prior | self.learned.blocked()
 
     def _costmap(self) -> CostMap:
+        """The cost map of the map and what has been learned, brought up to date incrementally."""
         version = self.learned.version if self.p.learn else 0
-        if self.costmap is None or version != self._learned_version:
+        if self.costmap is None:
             g = self.geometry
             self.costmap = CostMap.build(self._blocked(), g.resolution, g.origin, self.robot.radius,
                                          self.spec.costmap)
-            self._learned_version = version
+        elif version != self._learned_version:
+            self.costmap.update_blocked(self._blocked())
+        self._learned_version = version
         return self.costmap
 
     def plan(self, xy: tuple[float, float]):
         """Plan a route from ``xy`` to the goal on the current knowledge; None when there is none."""
-        cm = self._costmap()
-        r = self.planner.plan(cm, xy, self.goal)
+        r = self.planner.plan(self._costmap(), xy, self.goal)
         if r is None and self.p.learn and self.learned.version > 0:
             # learned obstacles may close the only way (a person who stood in a door): forget them, retry
-            self.learned.forget()
-            cm = self._costmap()
-            r = self.planner.plan(cm, xy, self.goal)
+            self.learned.reset()
+            r = self.planner.plan(self._costmap(), xy, self.goal)
         return r
 
     def _needs_replan(self, t: float, off: float) -> bool:
         if self._force or self.route is None:
             return True
-        if t - self._last_plan >= self.p.replan_period:
+        if t - self._last_plan >= self.p.replan_period - 1e-9:
             return True
         if off > self.p.off_route:
             return True
+        if self.p.learn and self.learned.version != self._learned_version:
+            # a learned obstacle appeared: replan only if it cuts the route ahead
+            return routes.blocked_ahead(self.route, self._costmap(), self._s)
         return False
 
     def header(self) -> dict:
@@ -190,33 +197,45 @@ class Navigator:
             self.learned.update(pose, ranges, t)
         off = 0.0
         if self.route is not None:
-            s, off = routes.project(self.route, xy)
+            self._s, off = self._project(xy)
         new_route = None
         if self._needs_replan(t, off):
+            before = routes.remaining(self.route, self._s) + off if self.route is not None else math.inf
             r = self.plan(xy)
             self._last_plan = t
             self._force = False
             self.replans += 1
             if r is not None:
                 self.route = new_route = r
+                self._s, off = routes.project(r, xy)
+                if routes.remaining(r, self._s) + off > before + self.spec.recovery.min_progress:
+                    # a longer way round (an obstacle closed the old one): progress counts on the new
+                    # route. A periodic replan of the same way changes the length left by a few cm and
+                    # must not reset it, or progress slower than min_progress per replan would go unseen.
+                    self.recovery.rebase()
         if self.route is None:
             # no way known: steer straight at the goal and let recovery (or the time limit) decide
-            target, remaining = self.goal, math.inf
+            target = self.goal
+            remaining = math.hypot(self.goal[0] - pose.x, self.goal[1] - pose.y)
         else:
-            s, off = routes.project(self.route, xy)
-            remaining = routes.remaining(self.route, s) + off
-            target = routes.carrot(self.route, s, self.p.lookahead, self._costmap())
+            remaining = routes.remaining(self.route, self._s) + off
+            target = routes.carrot(self.route, self._s, self.p.lookahead, self._costmap(), xy)
         override = None
         events: tuple = ()
         state = "FOLLOW"
         if self.p.recover:
-            d = self.recovery.update(t, remaining if math.isfinite(remaining) else
-                                     math.hypot(self.goal[0] - pose.x, self.goal[1] - pose.y), ranges, pose)
-            state, override, events = d.state, d.override, tuple(d.events)
+            d = self.recovery.update(t, remaining, ranges, pose)
+            state, override, events = d.state, d.command, tuple(d.events)
             for ev in events:
-                if ev[0] == "mark_blocked":
-                    self.learned.mark(ev[1], ev[2], ev[3])
+                if ev[0] == "mark_blocked" and self.p.learn:
+                    self.learned.mark(ev[1], ev[2], ev[3], t)
                 elif ev[0] == "replan":
                     self._force = True
         self.state = state
-        return NavStep(target, state, remaining, override, events, new_route)
+        return NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
+                       new_route)
+
+    def _project(self, xy) -> tuple[float, float]:
+        """(s, distance off) on the route, searched near the last s: a route that doubles back past the
+        robot must not make it jump ahead."""
+        return routes.project(self.route, xy, self._s - 1.0, self._s + 3.0)

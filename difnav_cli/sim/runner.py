@@ -168,7 +168,8 @@ def make_navigator(world, rulebase, *, use_map: bool = True):
     if blocked is None:
         blocked = world.grid
     geometry = GridGeometry(blocked.occ.shape, blocked.resolution, tuple(blocked.origin))
-    return Navigator(spec, rulebase.robot, geometry, blocked.occ if use_map else None, world.goal)
+    return Navigator(spec, rulebase.robot, geometry, blocked.occ if use_map else None, world.goal,
+                     rulebase.sonar)
 
 
 def run_episode(world, rulebase, *, seed: int = 0, ideal_sonar: bool = False, max_time: float | None = None,
