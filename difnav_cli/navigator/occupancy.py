@@ -263,6 +263,8 @@ class LearnedGrid:
         x0, y0 = self.origin
         clears: list[np.ndarray] = []
         hits: list[np.ndarray] = []
+        m = self._m
+        explained = self.prior is not None
         for i in range(N_SONARS):
             r = ranges[i]
             if not r < no_echo:  # no echo (or NaN): nothing
@@ -286,7 +288,11 @@ class LearnedGrid:
                 n0 = cnt[q0 if q0 > 0 else 0]
                 n2 = cnt[q2 if q2 < nq else nq]
                 if n2 > n0:
-                    hits.append(flat[s + n0:s + n2] + base)
+                    arc = flat[s + n0:s + n2] + base
+                    # an echo whose arc holds a map wall is the wall's: marking the rest of the arc
+                    # would put phantom obstacles inside every corridor seen at a slant
+                    if not (explained and np.isnan(m[arc]).any()):
+                        hits.append(arc)
         m = self._m
         lim = p.clamp * inv
         new = None
