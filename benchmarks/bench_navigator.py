@@ -43,21 +43,18 @@ def cases(which: str) -> list[tuple[str, str | None]]:
 
 
 def load_case(path: str, goal: str | None):
+    from difnav_cli.sim.goals import apply_overrides
     from difnav_cli.sim.world import load_world
 
-    world = load_world(path)
-    if goal is None:
-        return world
-    from difnav_cli.sim.world import with_goal
-
-    return with_goal(world, goal)
+    return apply_overrides(load_world(path), goal, None)
 
 
 def shortest(world, radius: float) -> float | None:
     from difnav_cli.sim.paths import shortest_path_length
 
-    grid = getattr(world, "blocked", None)
-    grid = world.grid if grid is None else grid
+    from difnav_cli.sim.world import navigable
+
+    grid = navigable(world)
     return shortest_path_length(grid, (world.start.x, world.start.y), world.goal, radius)
 
 

@@ -44,10 +44,29 @@ def _parse_goal(text: str) -> tuple[float, float]:
     return (x, y)
 
 
+def live_navigator(rb, world, goal: tuple[float, float]):
+    """The navigator of a live session: on the world's map, or (no map) on an empty grid around the
+    start (0, 0) and the goal that the sonar fills in."""
+    from difnav_cli.navigator.navigator import GridGeometry, Navigator, NavigatorSpec
+
+    spec = rb.navigator if rb.navigator is not None else NavigatorSpec()
+    if world is not None:
+        from difnav_cli.sim.world import navigable
+
+        grid = navigable(world)
+        geometry = GridGeometry(grid.occ.shape, grid.resolution, tuple(grid.origin))
+        return Navigator(spec, rb.robot, geometry, grid.occ, goal, rb.sonar)
+    geometry = GridGeometry.around([(0.0, 0.0), goal], margin=10.0, resolution=0.05)
+    return Navigator(spec, rb.robot, geometry, None, goal, rb.sonar)
+
+
 def run(
     robot: str = typer.Option(..., "--robot", help="Serial device (/dev/ttyS0, /dev/ttyUSB0, a pty) or a pyserial URL "
                               "(socket://127.0.0.1:8101 for MobileSim or `difnav emulate`, rfc2217://host:port)."),
-    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres in the odometry frame (0,0 heading 0 at start)."),
+    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres in the odometry frame (0,0 heading 0 at start); with --map, a named goal of the map or X,Y in the map's frame."),
+    map_file: Optional[Path] = typer.Option(None, "--map", help="Navigate on this map (an ARIA .map or a world YAML): the route is planned on it, the robot starts at its home or --start, and --goal is in its frame."),
+    start: Optional[str] = typer.Option(None, "--start", help="With --map: where the robot stands, X,Y,DEG in the map's frame (default: the map's RobotHome or Dock)."),
+    plan: bool = typer.Option(False, "--plan", help="Navigate without a map: routes on what the sonar has seen, with recovery when stuck (implied by --map and by a rule base with a 'navigator:' block)."),
     baud: int = typer.Option(9600, "--baud", help="Serial baud rate (Pioneer 2 default 9600; ignored for socket://)."),
     host_baud: Optional[int] = typer.Option(None, "--host-baud", help="Ask the robot to switch to this baud (HOSTBAUD), e.g. 38400."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
@@ -64,19 +83,21 @@ def run(
     """Drive a Pioneer 2-DX to --goal with the same control cycle as `difnav sim`.
 
     Every exit path (goal, Ctrl-C, SIGTERM, link loss, error) commands zero velocity and closes the robot.
-    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost or no sonar reading, 130 Ctrl-C, 143 SIGTERM, 1 invalid files, 2 usage/port errors.
+    Exit codes: 0 goal, 3 wheel stall, 4 time limit, 5 link lost or no sonar reading, 6 stuck (the navigator's
+    recoveries made no progress), 130 Ctrl-C, 143 SIGTERM, 1 invalid files or an unreachable goal, 2 usage/port errors.
     """
     from dataclasses import replace
 
     from difnav_cli.config.rulebase import default_fusion_spec, load_rulebase
     from difnav_cli.cycle import ControlCycle
     from difnav_cli.robot.link import RobotLink
-    from difnav_cli.robot.session import EXIT_CODES, run_session
+    from difnav_cli.robot.session import EXIT_CODES, run_session, to_frame
     from difnav_cli.runlog import RunLogWriter
 
     console = Console(highlight=False)
     with cli_errors():
-        g = _parse_goal(goal)
+        if start is not None and map_file is None:
+            raise DifnavError("--start needs --map (the odometry frame starts at 0,0 heading 0)", exit_code=2)
         from difnav_cli.robot import p2os
 
         if host_baud is not None and host_baud not in p2os.HOSTBAUD_RATES.values():
@@ -85,6 +106,16 @@ def run(
         rules_path = rules_file(rules)
         plot = check_outputs(log, plot, rules_path)
         rb = load_rulebase(rules_path)
+        navigator, frame, world = None, None, None
+        if map_file is not None:
+            from difnav_cli.sim.world import load_runnable_world
+
+            world = load_runnable_world(map_file, rb.robot.radius, goal=goal, start=start)
+            g, frame = world.goal, world.start
+        else:
+            g = _parse_goal(goal)
+        if map_file is not None or plan or rb.navigator is not None:
+            navigator = live_navigator(rb, world, g)
         if fusion is not None and fusion != rb.fusion.type:
             rb = replace(rb, fusion=default_fusion_spec(fusion))
         cycle = ControlCycle.from_rulebase(rb)
@@ -92,23 +123,33 @@ def run(
                          factors=_parse_factors(factors) if factors else None)
         writer = RunLogWriter(log) if log else None
     sigterm = StopSignals().__enter__()  # the first signal stops the robot; later ones cannot cut that short
-    steps = []
+    steps, routes, events = [], [], []
     try:
         if writer:
             writer.header(difnav=__version__, mode="run", rules=str(rules_path), port=robot, baud=baud,
-                          goal=list(g), fusion=rb.fusion.type, max_time=max_time, controllers=list(cycle.names))
+                          goal=list(g), fusion=rb.fusion.type, max_time=max_time, controllers=list(cycle.names),
+                          map=str(map_file) if map_file else None,
+                          start=[frame.x, frame.y, frame.theta] if frame is not None else None,
+                          navigator=navigator.header() if navigator is not None else None)
         with LiveView(console, enabled=not no_live) as view:
             def on_cycle(rec, t, state):
                 # Skipped bytes shown live too (issue 5), after the command went out: no added latency.
                 st = link.stats
-                view.update(rec, t, (state.pose.x, state.pose.y, state.pose.theta),
+                pose = state.pose if frame is None else to_frame(frame, state.pose)
+                nav = navigator.last if navigator is not None else None
+                view.update(rec, t, (pose.x, pose.y, pose.theta),
                             status=f"link: {st.sips} SIPs, {st.bad_checksums} bad checksums, "
-                                   f"{st.garbage_bytes} garbage bytes")
+                                   f"{st.garbage_bytes} garbage bytes", nav=nav)
                 if plot is not None:
-                    steps.append((t, state.pose, rec))
+                    steps.append((t, pose, rec))
+                    if nav is not None:
+                        if nav.route is not None:
+                            routes.append((t, nav.route))
+                        events.extend((pose, e) for e in nav.events)
 
             with cli_errors():
                 result = run_session(link=link, cycle=cycle, goal=g, max_time=max_time, log=writer,
+                                     navigator=navigator, frame=frame,
                                      on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
         sigterm.finishing()  # the robot is stopped and closed: now the summary and the log's end, uncut
         console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}"))
@@ -131,7 +172,8 @@ def run(
             with cli_errors():
                 from difnav_cli.plot import plot_run
 
-                plot_run(plot, None, steps, title=f"live session: {result.outcome}")
+                plot_run(plot, world, steps, title=f"live session: {result.outcome}", routes=routes, events=events,
+                         learned=navigator.learned_cells() if navigator is not None else None)
                 console.print(f"plot: {plot}")
     finally:
         sigterm.__exit__()

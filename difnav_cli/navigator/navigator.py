@@ -132,6 +132,8 @@ class Navigator:
         self.learned.reset()
         self.recovery.reset()
         self.state = "FOLLOW"
+        #: the NavStep of the last cycle (the live view reads it), None before the first
+        self.last: NavStep | None = None
 
     def _blocked(self) -> np.ndarray:
         if not self.p.learn:
@@ -232,8 +234,9 @@ class Navigator:
                 elif ev[0] == "replan":
                     self._force = True
         self.state = state
-        return NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
-                       new_route)
+        self.last = NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
+                            new_route)
+        return self.last
 
     def _project(self, xy) -> tuple[float, float]:
         """(s, distance off) on the route, searched near the last s: a route that doubles back past the

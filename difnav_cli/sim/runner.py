@@ -163,10 +163,10 @@ def make_navigator(world, rulebase, *, use_map: bool = True):
     on the world's grid, with the world's blocked cells (walls, forbidden lines) as its map, or no map."""
     from difnav_cli.navigator.navigator import GridGeometry, Navigator, NavigatorSpec
 
+    from difnav_cli.sim.world import navigable
+
     spec = rulebase.navigator if rulebase.navigator is not None else NavigatorSpec()
-    blocked = getattr(world, "blocked", None)
-    if blocked is None:
-        blocked = world.grid
+    blocked = navigable(world)  # walls, forbidden lines and areas, and beyond the map's bounds
     geometry = GridGeometry(blocked.occ.shape, blocked.resolution, tuple(blocked.origin))
     return Navigator(spec, rulebase.robot, geometry, blocked.occ if use_map else None, world.goal,
                      rulebase.sonar)
