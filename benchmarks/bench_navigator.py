@@ -8,7 +8,7 @@ Nothing is tuned per world: every case runs the same rule base with the world's 
 Usage: python benchmarks/bench_navigator.py [--set shipped|aria|building|all] [--seeds 30] [--jobs 2]
        [--rules rules/navigate.yaml] [--map-none] [--case WORLD[:GOAL] ...]
 The ARIA office map is read from ../shared/maps/AMROffice.map beside the checkout when present (it is
-GPL-licensed and not shipped); its cases are skipped otherwise.
+GPL-licensed and not shipped), or from $DIFNAV_AMROFFICE; its cases are skipped otherwise.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-AMROFFICE = ROOT.parent / "shared" / "maps" / "AMROffice.map"
+AMROFFICE = Path(os.environ.get("DIFNAV_AMROFFICE", ROOT.parent / "shared" / "maps" / "AMROffice.map"))
 AMROFFICE_GOALS = ("room1", "room2", "room4", "Outside", "Far Away")
 
 

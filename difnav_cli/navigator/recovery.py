@@ -146,6 +146,7 @@ class Recovery:
         self.state = FOLLOW
         self.tries = 0
         self._ref = math.inf  # the last low of cost-to-go (m)
+        self._best = math.inf  # the lowest cost-to-go on this route, across recoveries (m)
         self._t_ref: float | None = None  # when it was set (s)
         self._rebase = False
         self._t_phase = 0.0
@@ -182,10 +183,13 @@ class Recovery:
             self._t_ref = t
         if self._rebase and cost == cost:
             self._rebase = False
-            self._ref = cost
+            self._ref = self._best = cost
         if cost < math.inf and cost <= self._ref - p.min_progress:  # inf - x is inf: the first finite cost anchors
-            if self._ref < math.inf:
-                self.tries = 0  # progress between recoveries resets the count
+            if self._ref < math.inf and cost <= self._best - p.min_progress:
+                # progress beyond the best ever reached resets the count; coming back to where the last
+                # recovery started (the same obstacle, after a back-off) does not
+                self.tries = 0
+            self._best = min(self._best, cost)
             self._ref = cost
             self._t_ref = t
             return Directive(FOLLOW, None, (), self.tries)

@@ -1,0 +1,151 @@
+"""The navigator above the fused controllers, end to end in the simulator and live against the emulator.
+
+Worlds are this file's own: a room split by a wall whose only way round is 2.7 m off the straight line,
+and the shipped U trap. What is checked comes from
+the geometry: the straight line is blocked, the way round exists, so reaching the goal means the route
+was followed; a goal sealed off behind an obstacle the map lacks must end as ``stuck``, not a time-out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from difnav_cli.cli.app import app
+from difnav_cli.config.rulebase import load_rulebase
+from difnav_cli.navigator.navigator import GridGeometry, Navigator
+from difnav_cli.runlog import read_log
+from difnav_cli.sim.grid import OccupancyGrid
+from difnav_cli.sim.runner import EXIT_CODES, Simulation, run_episode
+from difnav_cli.sim.world import load_runnable_world, load_world, load_world_text
+from emulator_helpers import assert_stopped_and_closed, serve
+
+ROOT = Path(__file__).resolve().parents[1]
+WALL_MAP = ROOT / "tests" / "data" / "maps" / "wall_between.map"
+PAPER = load_rulebase(ROOT / "rules" / "paper.yaml")
+NAVIGATE = load_rulebase(ROOT / "rules" / "navigate.yaml")
+runner = CliRunner()
+
+
+def test_paper_rule_base_has_no_navigator_and_navigate_adds_only_the_navigator():
+    assert PAPER.navigator is None and NAVIGATE.navigator is not None
+    # the supervisor and the fusion are the paper's: the navigator changes only where the robot goes
+    assert NAVIGATE.fuzzy == PAPER.fuzzy and NAVIGATE.fusion == PAPER.fusion and NAVIGATE.robot == PAPER.robot
+    assert [c.name for c in NAVIGATE.controllers] == [c.name for c in PAPER.controllers]
+    world = load_world(ROOT / "worlds" / "short.yaml")
+    assert Simulation.create(world, PAPER).navigator is None
+    assert Simulation.create(world, NAVIGATE).navigator is not None
+
+
+def test_the_navigator_takes_the_way_round_the_wall():
+    world = load_runnable_world(WALL_MAP, goal="Beyond")
+    assert world.start.x == pytest.approx(1.0) and world.goal == pytest.approx((5.0, 1.0))
+    res = run_episode(world, NAVIGATE, seed=0, max_time=120.0, keep_samples=True)
+    assert res.outcome == "goal", res.outcome
+    # the way round goes above the wall's end at y = 2.7 m (+ the body's 0.25 m)
+    assert max(s.pose.y for s in res.samples) > 2.7 + 0.25
+    # the controllers were steered at sub-goals on the route, not at the goal behind the wall
+    assert any(s.nav.target != pytest.approx(world.goal) for s in res.samples)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_u_trap_is_left_with_the_navigator(seed):
+    world = load_runnable_world(ROOT / "worlds" / "u_trap.yaml")
+    assert run_episode(world, NAVIGATE, seed=seed).outcome == "goal"
+
+
+def test_without_a_map_the_navigator_learns_the_wall_and_goes_round():
+    world = load_runnable_world(WALL_MAP, goal="Beyond")
+    sim = Simulation.create(world, NAVIGATE, seed=0, max_time=200.0, use_map=False)
+    assert not sim.navigator.has_map and not sim.navigator.prior.any()
+    while not sim.done:
+        sim.step()
+    assert sim.outcome == "goal"
+    # it learned part of the dividing wall (x = 3 m) from the sonar
+    cells = sim.navigator.learned_cells()
+    assert len(cells) and np.any(np.abs(cells[:, 0] - 3.0) < 0.15)
+
+
+def test_a_goal_sealed_off_by_an_unmapped_obstacle_ends_stuck_before_the_time_limit():
+    # a corridor 1.2 m wide, closed 3 m ahead by a box that the navigator's map does not have
+    text = """
+start: {x: 0, y: 0, heading_deg: 0}
+goal: {x: 6, y: 0}
+obstacles:
+  - rect: [-1, 0.6, 7, 0.8]
+  - rect: [-1, -0.8, 7, -0.6]
+  - rect: [-1, -0.6, -0.8, 0.6]
+  - rect: [6.8, -0.6, 7, 0.6]
+  - rect: [3.0, -0.6, 3.3, 0.6]
+"""
+    world = load_world_text(text, "sealed.yaml")
+    mapped = load_world_text(text.replace("  - rect: [3.0, -0.6, 3.3, 0.6]\n", ""), "open.yaml")
+    sim = Simulation.create(world, NAVIGATE, seed=0, max_time=300.0)
+    g = mapped.grid
+    sim.navigator = Navigator(NAVIGATE.navigator, NAVIGATE.robot, GridGeometry(g.occ.shape, g.resolution, g.origin),
+                              g.occ, world.goal, NAVIGATE.sonar)
+    while not sim.done:
+        sim.step()
+    assert sim.outcome == "stuck" and EXIT_CODES["stuck"] == 6
+    assert sim.t < 300.0 - 1.0
+    kinds = [e[0] for s in sim.samples for e in s.nav.events]
+    p = NAVIGATE.navigator.recovery
+    assert kinds.count("recovery_start") == p.max_tries and kinds[-1] == "stuck"
+    # the robot was stopped, not driven into the box
+    assert sim.samples[-1].record.command == (0.0, 0.0) or abs(sim.samples[-1].record.command[0]) < 0.05
+
+
+def test_sim_plan_logs_routes_sub_goals_and_the_navigator_header(tmp_path):
+    log = tmp_path / "nav.jsonl"
+    plot = tmp_path / "nav.png"
+    r = runner.invoke(app, ["sim", "--world", str(WALL_MAP), "--goal", "beyond", "--plan", "--fast", "--no-live",
+                            "--log", str(log), "--plot", str(plot)])
+    assert r.exit_code == 0, r.output
+    rl = read_log(log)
+    assert rl.header["navigator"]["map"] == "world" and rl.header["navigator"]["params"]["planner"]
+    assert "route" in rl.steps[0] and len(rl.steps[0]["route"]) >= 2
+    assert all(s["nav"]["state"] in ("FOLLOW", "ROTATE", "BACK_OFF", "REPLAN") for s in rl.steps)
+    first = rl.steps[0]
+    assert first["route"][0] == pytest.approx([1.0, 1.0], abs=0.05)
+    assert first["route"][-1] == pytest.approx([5.0, 1.0], abs=0.05)
+    assert plot.stat().st_size > 0
+
+
+def test_sim_map_option_is_checked_on_one_line():
+    r = runner.invoke(app, ["sim", "--world", str(WALL_MAP), "--goal", "Beyond", "--map", "nowhere", "--fast",
+                            "--no-live"])
+    assert r.exit_code == 2
+    assert "Traceback" not in r.output and "--map" in r.output and "'none'" in r.output
+
+
+def test_run_with_a_map_reaches_a_named_goal_round_the_wall_against_the_emulator(tmp_path):
+    from difnav_cli.robot.emulator import SimBody
+
+    log = tmp_path / "live.jsonl"
+    world = load_runnable_world(WALL_MAP, goal="Beyond")
+    srv = serve("tcp", body=SimBody(world))
+    try:
+        r = runner.invoke(app, ["run", "--robot", srv.url, "--map", str(WALL_MAP), "--goal", "Beyond",
+                                "--rules", str(ROOT / "rules" / "navigate.yaml"), "--no-live", "--log", str(log),
+                                "--max-time", "120"])
+        assert r.exit_code == 0, r.output
+        rl = read_log(log)
+        assert rl.header["map"] == str(WALL_MAP) and rl.header["start"] == pytest.approx([1.0, 1.0, 0.0])
+        # poses are logged in the map's frame: they start at the home and end at the goal
+        assert rl.steps[0]["pose"][:2] == pytest.approx([1.0, 1.0], abs=0.05)
+        end = rl.steps[-1]
+        assert end["goal_reached"] and math.hypot(end["pose"][0] - 5.0, end["pose"][1] - 1.0) < 0.2
+        assert max(s["pose"][1] for s in rl.steps) > 2.7 + 0.25
+        assert_stopped_and_closed(srv.core)
+    finally:
+        srv.stop()
+
+
+def test_run_start_without_map_is_a_usage_error():
+    r = runner.invoke(app, ["run", "--robot", "socket://127.0.0.1:1", "--goal", "1,0", "--start", "0,0,0"])
+    assert r.exit_code == 2 and "--start needs --map" in r.output
