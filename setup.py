@@ -22,7 +22,8 @@ args = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off"]
 setup(
     packages=find_packages(include=["difnav_cli", "difnav_cli.*"]) + list(DATA),
     package_dir={name: folder for name, folder in DATA.items()},
-    package_data={"difnav_cli": ["py.typed"], **{name: ["*.yaml", "*.json", "*.map"] for name in DATA}},
+    package_data={"difnav_cli": ["py.typed"], **{name: ["*.yaml", "*.json", "*.map", "maps/*.map", "maps/*.md"]
+                                                  for name in DATA}},
     ext_modules=[Extension("difnav_cli.sim._ring", ["difnav_cli/sim/_ring.c"], extra_compile_args=args,
                            optional=True),
                  Extension("difnav_cli.navigator._search", ["difnav_cli/navigator/_search.c"],

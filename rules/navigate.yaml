@@ -1,9 +1,13 @@
 # yaml-language-server: $schema=./rulebase.schema.json
 #
-# The rule base of the IFAC 2002 paper (SPEC §4), with the controller gains, filter parameters and robot
-# limits of SPEC §2, §5, §6. Hold the two tables below beside the paper's Tables 1 and 2.
-# Check it with `difnav rules check rules/paper.yaml`; see it with `difnav rules show rules/paper.yaml`.
+# The paper's rule base (rules/paper.yaml, unchanged: the same supervisor, controllers and fusion) with a
+# navigator above it: a route planned on the map, a moving sub-goal on it for the controllers, obstacles
+# the map lacks learned from the sonar, and recovery when the robot makes no progress (docs/NAVIGATION.md).
+# `difnav sim --world office --rules navigate` runs it; `--plan` gives any rule base this block's defaults.
 # Units: m, m^2, m/s, rad/s, s. Infinity is written `.inf` (YAML's own spelling).
+
+description: >-  # one line for `difnav rules list`
+  The paper's rule base with the navigator: route planning on the map, sub-goals, learned obstacles, recovery.
 
 # Robot limits and body (SPEC §2). Every key is optional: a missing key takes the default shown.
 robot:
@@ -154,8 +158,56 @@ fusion:
   q_w: 1.0              # w_max^2, > 0: process-noise variance of the w channel's random walk (as q_v)
   prior_information: 1.0e-6  # 1/v_max^2, > 0: initial information Y(0) of both channels
 
-# The navigator (route planning above the controllers). Its presence switches it on; without this block
-# the rule base is the paper's purely reactive architecture.
+# The navigator (docs/NAVIGATION.md). Its presence switches route planning on; without this block a rule
+# base is the paper's purely reactive architecture. Every key is optional: a missing key takes the default
+# shown. The controllers steer to the sub-goal instead of the goal; nothing else of the cycle changes.
 navigator:
-  planner: astar
-  lookahead: 1.2
+  planner: astar          # route planner by its registered name (astar, dijkstra)
+  lookahead: 1.2          # m, > 0, <= 10: the sub-goal is the route point this far ahead of the robot's
+                          #   projection on the route (pulled back until it is in line of sight)
+  replan_period: 1.0      # s, > 0: replan at least this often
+  off_route: 0.35         # m, > 0: replan at once when the robot is farther than this from its route
+  learn: true             # learn obstacles the map lacks from the sonar (occupancy grid with decay)
+  recover: true           # detect 'no progress' and run the recovery behaviours; off = never stuck
+  costmap:
+    inflation: 0.05         # m, >= 0: margin beyond the robot radius: cells with less clearance than radius +
+                            #   inflation are lethal (no route enters them)
+    wall_weight: 8.0        # 1, >= 0: extra cost per metre at the edge of the lethal band (cost 1 + wall_weight
+                            #   there), falling quadratically to 0 at wall_distance beyond it
+    wall_distance: 0.75     # m, > 0: clearance beyond the lethal band at which the wall cost has vanished;
+                            #   corridors narrower than 2 (radius + inflation + wall_distance) are followed along
+                            #   their centre line
+    unknown_cost: 1.0       # 1, >= 0: extra cost per metre in cells marked unknown (never seen)
+  occupancy:
+    hit: 0.85               # log-odds, > 0: added to each cell of a reading's arc (0.85: p = 0.7 from one echo)
+    miss: 0.4               # log-odds, > 0: subtracted from each cell of the cone short of the reading
+    clamp: 3.5              # log-odds, > 0: log-odds are kept within [-clamp, clamp] (bounds how long evidence
+                            #   lasts)
+    threshold: 1.2          # log-odds, > 0: a cell is a learned obstacle when its log-odds exceed this (1.2:
+                            #   two echoes; must be below clamp)
+    half_life: 30.0         # s, >= 0: log-odds decay toward the prior 0 with this half-life; 0 = no decay
+    max_range: 3.0          # m, > 0: readings beyond this clear the cone up to it and mark nothing
+    cell_size: 0.1          # m, >= 0: learned cell size, rounded to a multiple of the map's resolution (at
+                            #   least one cell); 0 = the map's resolution
+    cone_deg: 30.0          # deg, > 0, <= 90: full width of each sonar's beam
+    overlap: clear          # clear | hit: a cell cleared by one sonar and marked by another in the same ring:
+                            #   'clear' (the sonar that saw past it wins: keeps doorways open) or 'hit'
+    footprint: 0.2          # m, >= 0: cells whose centre lies this close to the robot's centre are never
+                            #   obstacles
+    period: 0.0             # s, >= 0: updates closer than this to the last one are skipped (0.2 = every other
+                            #   cycle)
+  recovery:
+    window: 5.0             # s, > 0: no progress for this long starts a recovery
+    min_progress: 0.2       # m, > 0: progress = a fall of the route length left by at least this
+    rotate_time: 6.0        # s, > 0: longest turn toward the freest sector
+    rotate_tolerance: 0.15  # rad, > 0: the turn ends this close to the sector
+    rotate_speed: 0.8       # rad/s, > 0: turn rate in place (at most the robot's w_max)
+    widen: 1                # sonars, >= 0, <= 4: a sector is as free as the least range over its sonar and this
+                            #   many ring neighbours each side (the body is 0.5 m wide)
+    backoff_distance: 0.3   # m, >= 0: how far to back off (0 = never)
+    backoff_speed: 0.1      # m/s, > 0: backing-off speed (at most the robot's v_max)
+    rear_clearance: 0.15    # m, >= 0: free travel behind the body the rear sonars must show beyond the back-off
+                            #   distance to start, and at any time to go on
+    mark_radius: 0.25       # m, > 0: radius of the disc marked blocked just ahead of where the robot was stuck
+    max_tries: 3            # 1, >= 1: recoveries without progress in between before STUCK
+    backoff_first: false    # back off first, then turn (default: turn, then back off)

@@ -59,7 +59,7 @@ def test_every_shipped_file_is_listed_with_its_description():
     assert worlds["floor"].description.startswith("ARIA map, 24 x 14 m: 8 named goals (Office 1, Office 2,")
     assert worlds["office"].description.startswith("Replica of the paper's office experiment")
     rules = {b.name: b.description for b in list_builtins("rules")}
-    assert sorted(rules) == ["paper", "spec"] and all(rules.values())
+    assert sorted(rules) == ["navigate", "paper", "spec"] and all(rules.values())
 
 
 def test_list_commands_print_one_line_per_built_in():
@@ -69,7 +69,7 @@ def test_list_commands_print_one_line_per_built_in():
     assert len(lines) == 1 + len(list_builtins("worlds")) and all(len(line) <= 80 for line in lines)
     assert any(line.split()[0] == "office" for line in lines[1:])
     r = runner.invoke(app, ["rules", "list"])
-    assert r.exit_code == 0 and [line.split()[0] for line in r.stdout.splitlines()[1:]] == ["paper", "spec"]
+    assert r.exit_code == 0 and [line.split()[0] for line in r.stdout.splitlines()[1:]] == ["navigate", "paper", "spec"]
 
 
 def test_rules_check_without_a_file_checks_the_default_and_says_so(tmp_path, monkeypatch):
@@ -94,8 +94,9 @@ def test_the_built_package_carries_the_rules_and_worlds_and_reads_them(tmp_path)
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     for kind in ("rules", "worlds"):
-        for p in (ROOT / kind).iterdir():
-            assert (lib / "difnav_cli" / "data" / kind / p.name).is_file(), p
+        for p in (ROOT / kind).rglob("*"):
+            if p.is_file():
+                assert (lib / "difnav_cli" / "data" / kind / p.relative_to(ROOT / kind)).is_file(), p
     # the built package, run from another folder, finds its own copies and checks the default rule base
     code = ("import sys; from difnav_cli.builtins import resolve_world; from difnav_cli.cli.app import main; "
             "print(resolve_world('office')); sys.argv = ['difnav', 'rules', 'check']; main()")

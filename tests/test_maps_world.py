@@ -130,7 +130,7 @@ def test_leaving_the_map_is_its_own_outcome_not_a_collision():
     while not sim.done:
         s = sim.step()
     assert sim.outcome == "left_map" and s.pose.x > 3.0
-    assert EXIT_CODES["left_map"] == 7 and 6 not in EXIT_CODES.values()  # 6 is kept for the navigator's stuck
+    assert EXIT_CODES["left_map"] == 7 and EXIT_CODES["stuck"] == 6
 
 
 def test_yaml_goals_mapping():
