@@ -5,7 +5,7 @@
 # departures recorded in docs/TUNING.md (q = 0.02, v_w = 0.25 m/s, obstacle avoidance on its own sonar
 # and slowing on d_min, wall following at d_ref between two walls, no goal handover).
 # Use it to see what each departure buys:
-#   difnav compare --worlds worlds/office.yaml --fusion dif --seeds 20 --rules rules/spec.yaml
+#   difnav compare --world worlds/office.yaml --fusion dif --seeds 20 --rules rules/spec.yaml
 # Every key is explained in rules/paper.yaml.
 
 description: >-  # one line for `difnav rules list`

@@ -46,21 +46,21 @@ def test_workers_give_the_same_results_as_in_process():
 
 def test_cli_writes_csv_and_json(tmp_path):
     out = tmp_path / "r.csv"
-    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "dif,blend", "--seeds", "2", "--jobs", "1",
+    res = runner.invoke(app, ["compare", "--world", TINY, "--fusion", "dif,blend", "--seeds", "2", "--jobs", "1",
                               "--out", str(out)])
     assert res.exit_code == 0, res.output
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 4 and {r["fusion"] for r in rows} == {"dif", "blend"}
     assert all(r["outcome"] == "goal" for r in rows)
     out_json = tmp_path / "r.json"
-    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1",
+    res = runner.invoke(app, ["compare", "--world", TINY, "--fusion", "priority", "--seeds", "1", "--jobs", "1",
                               "--out", str(out_json)])
     data = json.loads(out_json.read_text())
     assert data["summary"][0]["success"] == 1 and len(data["runs"]) == 1
 
 
 def test_unknown_strategy_is_a_usage_error():
-    res = runner.invoke(app, ["compare", "--worlds", TINY, "--fusion", "dif,blnd", "--seeds", "1"])
+    res = runner.invoke(app, ["compare", "--world", TINY, "--fusion", "dif,blnd", "--seeds", "1"])
     assert res.exit_code == 2 and "did you mean 'blend'" in res.output
 
 

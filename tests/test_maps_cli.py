@@ -68,10 +68,10 @@ def test_yaml_world_named_goal_and_default(tmp_path):
 
 
 def test_compare_runs_a_named_goal_over_seeds():
-    res = runner.invoke(app, ["compare", "--worlds", BAD, "--goal", "ok", "--fusion", "dif", "--seeds", "2", "--jobs", "1"])
+    res = runner.invoke(app, ["compare", "--world", BAD, "--goal", "ok", "--fusion", "dif", "--seeds", "2", "--jobs", "1"])
     assert res.exit_code == 0, res.output
     assert "bad_goals" in res.output and "/2" in res.output
-    res = runner.invoke(app, ["compare", "--worlds", BAD, "--fusion", "dif", "--seeds", "1", "--jobs", "1"])
+    res = runner.invoke(app, ["compare", "--world", BAD, "--fusion", "dif", "--seeds", "1", "--jobs", "1"])
     assert res.exit_code == 2 and "has no default goal" in res.output
 
 

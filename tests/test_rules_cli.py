@@ -96,7 +96,7 @@ def test_usage_errors_exit_2():
 
 
 def test_eval_json_shape_and_values():
-    r = run("eval", PAPER, "--d-min", "5", "--d-l", "0.9", "--d-r", "0.9", "--json")
+    r = run("eval", PAPER, "--d-min", "5", "--d-l", "0.9", "--d-r", "0.9", "--format", "json")
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert list(out) == ["features", "R", "fired"]
@@ -108,7 +108,7 @@ def test_eval_json_shape_and_values():
 
 
 def test_eval_clamps_to_the_sonar_range():
-    out = json.loads(run("eval", PAPER, "--d-min", "9", "--d-l", "7", "--d-r", "1", "--json").stdout)
+    out = json.loads(run("eval", PAPER, "--d-min", "9", "--d-l", "7", "--d-r", "1", "--format", "json").stdout)
     assert out["features"] == pytest.approx({"d_min": 5.0, "side_product": 5.0, "side_min": 1.0})
 
 

@@ -51,20 +51,20 @@ def test_incomplete_or_conflicting_fusion_inputs_are_usage_errors(extra, needle)
 
 
 def test_without_fuse_only_the_supervisor_runs():
-    res = run("--json")
+    res = run("--format", "json")
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert set(out) == {"features", "R", "fired"}
 
 
 def test_steps_are_used_with_fuse():
-    res = run("--fuse", "--pose", "0,0,0", "--goal", "5,0", "--steps", "4", "--json")
+    res = run("--fuse", "--pose", "0,0,0", "--goal", "5,0", "--steps", "4", "--format", "json")
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["steps"] == 4
 
 
 def test_default_is_one_step():
-    res = run("--fuse", *PROPOSE, "--json")
+    res = run("--fuse", *PROPOSE, "--format", "json")
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["steps"] == 1
 

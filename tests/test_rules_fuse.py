@@ -13,7 +13,7 @@ PROPOSALS = {"corridor": (0.3, 0.1), "point_to_point": (0.2, 0.5), "obstacle_avo
 
 
 def _args(extra=()):
-    args = ["rules", "eval", "rules/paper.yaml", "--d-min", "0.1", "--d-l", "3", "--d-r", "3", "--fuse", "--json"]
+    args = ["rules", "eval", "rules/paper.yaml", "--d-min", "0.1", "--d-l", "3", "--d-r", "3", "--fuse", "--format", "json"]
     for name, (v, w) in PROPOSALS.items():
         args += ["--propose", f"{name}={v},{w}"]
     return args + list(extra)
@@ -59,7 +59,7 @@ def test_pose_and_goal_drive_the_controllers():
     # Open space (everything at 3 m): point-to-point is trusted (R2 = TS), and with the goal straight
     # ahead it proposes w = 0, so the fused turn rate is ~0 and v is positive.
     res = runner.invoke(app, ["rules", "eval", "rules/paper.yaml", "--d-min", "3", "--d-l", "3", "--d-r", "3",
-                              "--fuse", "--pose", "0,0,0", "--goal", "5,0", "--json"])
+                              "--fuse", "--pose", "0,0,0", "--goal", "5,0", "--format", "json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["R"]["point_to_point"] == pytest.approx(0.01)

@@ -105,3 +105,15 @@ def print_builtins(kind: str) -> None:
     for b in items:
         line = f"  {b.name:<{pad}}  {b.description}".rstrip()
         typer.echo(line if len(line) <= width else line[:width - 3].rstrip() + "...")
+
+
+def check_format(fmt: str) -> None:
+    """``--format``: text or json, in every command that has it; else a usage error."""
+    if fmt not in ("text", "json"):
+        raise DifnavError(f"--format: expected text or json, but got '{fmt}'", exit_code=EXIT_USAGE)
+
+
+def closing_line(n_err: int, n_warn: int, n_files: int) -> str:
+    """The linters' last line (rules check, worlds check): ``N errors, M warnings in K files``."""
+    return (f"{n_err} error{'s' * (n_err != 1)}, {n_warn} warning{'s' * (n_warn != 1)} "
+            f"in {n_files} file{'s' * (n_files != 1)}")

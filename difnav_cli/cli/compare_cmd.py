@@ -39,7 +39,7 @@ def _labels(worlds: list[str]) -> dict[str, str]:
 
 def compare(
     worlds: Optional[List[Path]] = typer.Option(
-        None, "--worlds", "-w", help="World file; repeat the option, or give more files after the options."),
+        None, "--world", "-w", metavar="WORLD", help="World file or built-in name; repeat the option, or give more worlds after the options."),
     more_worlds: Optional[List[Path]] = typer.Argument(
         None, metavar="WORLD", help="More world files, so `-w worlds/*.yaml` or `compare worlds/*.yaml` works.",
         show_default=False),
@@ -67,7 +67,7 @@ def compare(
     worlds = list(worlds or []) + list(more_worlds or [])
     with cli_errors():
         if not worlds:
-            raise DifnavError("no world given: name world files with --worlds FILE or after the options", exit_code=2)
+            raise DifnavError("no world given: name worlds with --world WORLD (repeatable) or after the options", exit_code=2)
         worlds = [world_file(w) for w in worlds]
         if not names:
             raise DifnavError(f"--fusion names no strategy (one or more of {', '.join(sorted(FUSIONS.names()))})",

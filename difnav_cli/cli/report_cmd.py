@@ -28,7 +28,7 @@ def report(
     plot: Optional[Path] = typer.Option(
         None, "--plot", help="Save a picture of the path and covariances; the extension picks the format "
                              "(png, pdf, svg, ...), none means PNG (FILE.png)."),
-    world: Optional[Path] = typer.Option(None, "--world", help="World to draw under the path (default: the log's)."),
+    world: Optional[Path] = typer.Option(None, "--world", "-w", metavar="WORLD", help="World file or built-in name to draw under the path (default: the log's)."),
 ) -> None:
     """Recompute and print the indexes of Table 3 (safety, average velocity, smoothness, distance, time)."""
     from difnav_cli.runlog import read_log

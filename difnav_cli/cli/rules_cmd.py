@@ -14,7 +14,7 @@ from typing import List, Optional
 
 import typer
 
-from difnav_cli.cli.common import cli_errors, rules_file
+from difnav_cli.cli.common import check_format, cli_errors, closing_line, rules_file
 from difnav_cli.config.diagnostics import Diagnostic
 from difnav_cli.errors import DifnavError
 
@@ -44,8 +44,7 @@ def check(files: List[Path], strict: bool = False, fmt: str = "text") -> int:
     n_err = sum(d.severity == "error" for d in every)
     n_warn = len(every) - n_err
     if fmt == "text" and every:
-        typer.echo(f"{n_err} error{'s' * (n_err != 1)}, {n_warn} warning{'s' * (n_warn != 1)} "
-                   f"in {len(files)} file{'s' * (len(files) != 1)}", err=True)
+        typer.echo(closing_line(n_err, n_warn, len(files)), err=True)
     if io_error:
         return 2
     if n_err or (strict and n_warn):
@@ -296,12 +295,11 @@ def register(app: typer.Typer) -> None:
     def check_cmd(
         files: Optional[List[Path]] = typer.Argument(None, help="Rule-base files or built-in names (default: the default rule base, paper).", show_default=False),
         strict: bool = typer.Option(False, "--strict", help="Warnings fail too (exit 1)."),
-        fmt: str = typer.Option("text", "--format", help="Output: text (one line per diagnostic) or json."),
+        fmt: str = typer.Option("text", "--format", metavar="text|json", help="Output: text (one line per diagnostic) or json."),
     ) -> None:
         """Validate rule bases: schema, membership order and coverage, tables, singletons, limits."""
         with cli_errors():
-            if fmt not in ("text", "json"):
-                raise DifnavError(f"--format: expected text or json, but got '{fmt}'", exit_code=2)
+            check_format(fmt)
             if not files:
                 files = [rules_file(None)]
                 if fmt == "text":
@@ -320,7 +318,7 @@ def register(app: typer.Typer) -> None:
         d_min: float = typer.Option(..., "--d-min", help="Least frontal sonar distance (m).", show_default=False),
         d_l: float = typer.Option(..., "--d-l", help="Left side distance (m).", show_default=False),
         d_r: float = typer.Option(..., "--d-r", help="Right side distance (m).", show_default=False),
-        as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+        fmt: str = typer.Option("text", "--format", metavar="text|json", help="Output: text (tables) or json."),
         do_fuse: bool = typer.Option(False, "--fuse", help="Also fuse: needs --propose for every controller, or --pose and --goal."),
         propose: Optional[List[str]] = typer.Option(None, "--propose", help="With --fuse: NAME=V,W, a controller's proposal (m/s, rad/s); repeat per controller.", show_default=False),
         pose: Optional[str] = typer.Option(None, "--pose", help="With --fuse: X,Y,THETA_DEG, robot pose (m, m, deg) for the controllers to propose from; needs --goal.", show_default=False),
@@ -333,13 +331,14 @@ def register(app: typer.Typer) -> None:
         With --fuse, also fuse the controllers' proposals (given by --propose, or computed from --pose and --goal) and show each one's share of v and w. The fusion options need --fuse.
         """
         with cli_errors():
+            check_format(fmt)
             check_fusion_options(do_fuse, propose, pose, goal, steps)
             file = rules_file(file)
             if do_fuse:
                 result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps or 1)
             else:
                 result = evaluate(file, d_min, d_l, d_r)
-            if as_json:
+            if fmt == "json":
                 typer.echo(json.dumps(result, indent=2))
             else:
                 _show_eval(result, file)

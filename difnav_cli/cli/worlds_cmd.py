@@ -18,17 +18,31 @@ from difnav_cli.errors import DifnavError
 ROBOT_RADIUS = 0.25  # m, SPEC §2 (RobotParams.radius default)
 
 
-def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = None, start: str | None = None) -> int:
+def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = None, start: str | None = None,
+          fmt: str = "text") -> int:
     """Validate ``files``; print diagnostics, each world's shortest path and each named goal's (or only
-    ``goal``'s); ``start`` (X,Y,DEG) replaces the world's start; return 0 / 1 / 2."""
+    ``goal``'s), as text lines or (``fmt`` json) one JSON document; ``start`` (X,Y,DEG) replaces the
+    world's start; return 0 / 1 / 2."""
     from dataclasses import replace
 
     from difnav_cli.builtins import resolve_world
     from difnav_cli.sim.goals import check_goals, parse_start
     from difnav_cli.sim.world import check_world, load_world
 
+    text = fmt == "text"
+    every: list[Diagnostic] = []
+    worlds_out: list[dict] = []
+
+    def diag(d: Diagnostic) -> None:
+        every.append(d)
+        if text:
+            typer.echo(d.format())
+
+    def line(message: str) -> None:
+        if text:
+            typer.echo(message)
+
     io_error = False
-    n_err = 0
     for path in files:
         try:
             path = resolve_world(path)
@@ -38,40 +52,46 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = No
             named = check_goals(world, radius, goal) if (goal is not None or world.goals) else []
         except DifnavError as exc:
             io_error = True
-            msg = str(exc).removeprefix(f"{path}: ")
-            typer.echo(Diagnostic(str(path), 0, 0, "error", "E000", msg).format())
+            diag(Diagnostic(str(path), 0, 0, "error", "E000", str(exc).removeprefix(f"{path}: ")))
             continue
         except ConfigError as exc:
             for d in exc.diagnostics:
-                typer.echo(d.format())
-            n_err += len(exc.errors)
+                diag(d)
             continue
         if goal is not None:  # only the goal asked for: the world's own goal is not checked
             world = replace(world, goal=None)
         diags, length = check_world(world, radius)
-        for d in world.warnings:
-            typer.echo(d.format())
-        for d in diags:
-            typer.echo(d.format())
-        n_err += sum(d.severity == "error" for d in diags)
+        for d in list(world.warnings) + list(diags):
+            diag(d)
         if world.start is None:
-            typer.echo(Diagnostic(str(path), 0, 0, "warning", "W308",
-                                  "the map has no RobotHome or Dock: a run needs --start X,Y,DEG").format())
+            diag(Diagnostic(str(path), 0, 0, "warning", "W308",
+                            "the map has no RobotHome or Dock: a run needs --start X,Y,DEG"))
         h, w = world.grid.shape
         size = f"'{world.name}', {w} x {h} cells of {world.grid.resolution:g} m"
         if not diags and length is not None:
-            typer.echo(f"{path}: ok: {size}; shortest path {length:.2f} m for a {radius:g} m radius")
+            line(f"{path}: ok: {size}; shortest path {length:.2f} m for a {radius:g} m radius")
         elif not diags:
-            typer.echo(f"{path}: ok: {size}; start {'placed' if world.start is not None else 'none'}")
+            line(f"{path}: ok: {size}; start {'placed' if world.start is not None else 'none'}")
+        record = {"file": str(path), "name": world.name, "ok": not any(d.severity == "error" for d in diags),
+                  "cells": [w, h], "resolution_m": world.grid.resolution, "radius_m": radius,
+                  "shortest_path_m": length, "goals": []}
         for label, p, gdiags, glen in named:
             for d in gdiags:
-                typer.echo(d.format())
-            n_err += sum(d.severity == "error" for d in gdiags)
+                diag(d)
             if not gdiags:
                 how = f"shortest path {glen:.2f} m" if glen is not None else "placed (no start to route from)"
-                typer.echo(f"{path}: goal '{label}' ({p[0]:g}, {p[1]:g}): ok: {how}")
-    if n_err:
-        typer.echo(f"{n_err} error{'s' * (n_err != 1)} in {len(files)} file{'s' * (len(files) != 1)}", err=True)
+                line(f"{path}: goal '{label}' ({p[0]:g}, {p[1]:g}): ok: {how}")
+            record["goals"].append({"name": label, "x": p[0], "y": p[1], "shortest_path_m": glen,
+                                    "ok": not any(d.severity == "error" for d in gdiags)})
+        worlds_out.append(record)
+    n_err = sum(d.severity == "error" for d in every)
+    n_warn = len(every) - n_err
+    if text and every:
+        from difnav_cli.cli.common import closing_line
+
+        typer.echo(closing_line(n_err, n_warn, len(files)), err=True)
+    if not text:
+        typer.echo(json.dumps({"worlds": worlds_out, "diagnostics": [d.as_dict() for d in every]}, indent=2))
     if io_error:
         return 2
     return 1 if n_err else 0
@@ -192,9 +212,14 @@ def register(app: typer.Typer) -> None:
         radius: float = typer.Option(ROBOT_RADIUS, "--radius", min=0.0, help="Robot radius (m) for clearance and paths."),
         goal: Optional[str] = typer.Option(None, "--goal", help="Check only this goal: a name (any letter case) or X,Y (m)."),
         start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) instead of the world's."),
+        fmt: str = typer.Option("text", "--format", metavar="text|json", help="Output: text (one line per diagnostic and world) or json."),
     ) -> None:
         """Validate worlds (YAML or ARIA .map): schema (file:line:col), start/goal clearance, a collision-free path to the goal and to every named goal; print their lengths."""
-        raise typer.Exit(check(files, radius, goal, start))
+        from difnav_cli.cli.common import check_format, cli_errors
+
+        with cli_errors():
+            check_format(fmt)
+        raise typer.Exit(check(files, radius, goal, start, fmt))
 
     @worlds.command("show")
     def _show(
