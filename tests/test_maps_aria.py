@@ -150,3 +150,31 @@ def test_binary_and_missing_files(tmp_path):
     latin = tmp_path / "l.map"
     latin.write_bytes('2D-Map\nCairn: Goal 0 0 0 "" ICON "Büro"\n'.encode("latin-1"))
     assert read_map_file(latin).goals[0].name == "Büro"
+
+
+def test_fuzzed_maps_through_the_cli_end_in_one_line_diagnostics(tmp_path):
+    from typer.testing import CliRunner
+
+    from difnav_cli.cli.app import app
+
+    runner = CliRunner()
+    base = _amroffice_like()
+    rng = random.Random(99)
+    codes = set()
+    for k in range(40):
+        text = list(base)
+        for _ in range(rng.randint(1, 4)):
+            i = rng.randrange(len(text))
+            if rng.random() < 0.5:
+                del text[i:i + rng.randint(1, 30)]
+            else:
+                text[i:i] = rng.choice(["x", "9" * 12, '"', "\n", "Cairn: Dock 1 2", "-"])
+        path = tmp_path / f"f{k}.map"
+        path.write_text("".join(text))
+        for args in (["worlds", "show", str(path)], ["worlds", "check", str(path)],
+                     ["sim", "--world", str(path), "--goal", "room1", "--no-live", "--fast", "--max-time", "0.2"]):
+            res = runner.invoke(app, args)
+            assert res.exception is None or isinstance(res.exception, SystemExit), (args, res.output)
+            assert "Traceback" not in res.output
+            codes.add(res.exit_code)
+    assert 0 in codes and 1 in codes  # both valid and invalid edits were met

@@ -123,3 +123,17 @@ def test_worlds_show_says_the_sonar_resolution():
     line = next(ln for ln in res.output.splitlines() if ln.strip().startswith("sonar:"))
     assert "distance-field ray march on 0.05 m cells" in line and "5 rays per 30 deg cone" in line
     assert "exact first hit at any heading" in line
+
+
+def test_worlds_check_a_map_without_home_needs_start(tmp_path):
+    m = tmp_path / "nohome.map"
+    m.write_text('2D-Map\nCairn: Goal 2000 1000 0 "" ICON "g"\nLINES\n0 0 4000 0\n4000 0 4000 2000\n'
+                 "4000 2000 0 2000\n0 2000 0 0\n")
+    res = runner.invoke(app, ["worlds", "check", str(m)])
+    assert res.exit_code == 0 and "warning[W308]" in res.output and "no start" in res.output
+    assert "goal 'g' (2, 1): ok: placed (no start to route from)" in res.output
+    res = runner.invoke(app, ["worlds", "check", str(m), "--start", "0.5,1,0"])
+    assert res.exit_code == 0 and "W308" not in res.output
+    assert "goal 'g' (2, 1): ok: shortest path 1.50 m" in res.output  # a straight 1.5 m, nothing between
+    res = runner.invoke(app, ["sim", "--world", str(m), "--goal", "g", "--no-live", "--fast"])
+    assert res.exit_code == 2 and "has no RobotHome or Dock to start from: give --start X,Y,DEG" in res.output

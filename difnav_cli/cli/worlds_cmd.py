@@ -71,7 +71,8 @@ def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = No
         if not diags and length is not None:
             line(f"{path}: ok: {size}; shortest path {length:.2f} m for a {radius:g} m radius")
         elif not diags:
-            line(f"{path}: ok: {size}; start {'placed' if world.start is not None else 'none'}")
+            where = "no start" if world.start is None else f"start ({world.start.x:g}, {world.start.y:g}) clear"
+            line(f"{path}: ok: {size}; {where}")
         record = {"file": str(path), "name": world.name, "ok": not any(d.severity == "error" for d in diags),
                   "cells": [w, h], "resolution_m": world.grid.resolution, "radius_m": radius,
                   "shortest_path_m": length, "goals": []}

@@ -40,7 +40,7 @@ def load_map_world(path: str | os.PathLike, resolution: float = DEFAULT_RESOLUTI
 def map_grids(amap: AriaMap, resolution: float = DEFAULT_RESOLUTION):
     """(grid, blocked, bounds): the two occupancy grids and the map's bounds (x0, y0, x1, y1, m)."""
     ext = amap.extent()
-    if ext is None or ext[2] <= ext[0] or ext[3] <= ext[1]:
+    if ext is None:
         raise ConfigError([Diagnostic(amap.path, 1, 1, "error", "E306",
                                       "the map has no extent: no bounds, lines, points or objects")])
     res = float(resolution)
