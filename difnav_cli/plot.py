@@ -79,7 +79,7 @@ def _pyplot():
 def _save(plt, fig, path) -> None:
     fig.tight_layout()
     try:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, bbox_inches="tight")  # "tight": the legends outside the axes are kept
     except OSError as exc:
         raise DifnavError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
     finally:
@@ -92,10 +92,27 @@ def _draw_world(ax, world) -> None:
     extent = (g.origin[0], g.origin[0] + g.occ.shape[1] * g.resolution,
               g.origin[1], g.origin[1] + g.occ.shape[0] * g.resolution)
     ax.imshow(g.occ, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+    ax.plot([], [], "s", color="black", markersize=7, linestyle="none", label="obstacle")  # the legend's key
     if world.start is not None:
-        ax.plot(world.start.x, world.start.y, "ks", markersize=6, label="start")
+        _mark_start(ax, (world.start.x, world.start.y))
     if world.goal is not None:  # a .map world has none until a run names one
-        ax.plot(world.goal[0], world.goal[1], "k*", markersize=12, label="goal")
+        _mark_goal(ax, world.goal)
+
+
+def _mark_start(ax, xy) -> None:
+    ax.plot(xy[0], xy[1], "o", markersize=8, markerfacecolor="white", markeredgecolor="black", linestyle="none",
+            zorder=6, label="start")
+
+
+def _mark_goal(ax, xy) -> None:
+    ax.plot(xy[0], xy[1], "*", markersize=16, markerfacecolor="gold", markeredgecolor="black", linestyle="none",
+            zorder=6, label="goal")
+
+
+def _legend_below(ax, title: str | None = None, ncol: int = 3):
+    """The legend under the axes, never over the world or the curves."""
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=ncol, fontsize=8, title=title,
+                     title_fontsize=8, frameon=False, markerscale=2)
 
 
 #: Least span of each axis of a path drawn without a world (m): a straight run along x stays readable.
@@ -151,9 +168,9 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
         if mask.any():
             ax.scatter(xy[mask, 0], xy[mask, 1], s=4, color=COLOURS.get(name, f"C{k}"), label=name)
     if world is None and len(xy):
-        ax.plot(xy[0, 0], xy[0, 1], "ks", markersize=6, label="start")
+        _mark_start(ax, xy[0])
     if (world is None or world.goal is None) and goal is not None:  # a .map world's goal is the run's
-        ax.plot(goal[0], goal[1], "k*", markersize=12, label="goal")
+        _mark_goal(ax, goal)
     if world is None and len(xy):
         xlim, ylim = path_limits(xy, goal)
         ax.set_xlim(*xlim)
@@ -161,21 +178,22 @@ def plot_series(path: str | Path, world, t: np.ndarray, xy: np.ndarray, lead: np
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title(title or "path (colour: controller with the largest share of w)")
+    _legend_below(ax, "path colour: the controller with the largest share of w")
+    ax.set_title(title or "path")
     for k, name in enumerate(names):
         axr.semilogy(t, R[:, k], color=COLOURS.get(name, f"C{k}"), label=name)
     axr.set_xlabel("t (s)")
-    axr.set_ylabel("R (unscaled)")
-    axr.legend(fontsize=8)
+    axr.set_ylabel("R (unscaled; lower = trusted)")
+    _legend_below(axr, "covariance of each controller", ncol=2)
     axr.set_title("covariances from the fuzzy supervisor")
     _save(plt, fig, path)
 
 
 def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "", routes=None, events=None,
-             learned=None) -> None:
-    """Plot from in-memory (t, pose, StepRecord) triples of a simulated run; with the navigator, its
-    routes [(t, Route)], events [(pose, event)] and learned cells (n, 2) m."""
+             learned=None, goal: Sequence[float] | None = None) -> None:
+    """Plot from in-memory (t, pose, StepRecord) triples of a run; with the navigator, its routes
+    [(t, Route)], events [(pose, event)] and learned cells (n, 2) m. ``goal`` (m) is marked when the
+    world does not (a live run's)."""
     if not steps:
         raise DifnavError("nothing to plot: the run has no steps")
     names = steps[0][2].names
@@ -183,7 +201,8 @@ def plot_run(path: str | Path, world, steps: Sequence[tuple], title: str = "", r
     xy = np.array([(s[1].x, s[1].y) for s in steps])
     lead = np.array([int(np.argmax(s[2].share_w)) for s in steps])
     R = np.array([s[2].R for s in steps])
-    plot_series(path, world, t, xy, lead, names, R, title, routes=routes, events=events, learned=learned)
+    plot_series(path, world, t, xy, lead, names, R, title, goal=goal, routes=routes, events=events,
+                learned=learned)
 
 
 def plot_log(path: str | Path, log, world=None) -> None:
@@ -205,14 +224,22 @@ def plot_log(path: str | Path, log, world=None) -> None:
 
 
 def plot_paths(path: str | Path, world, paths: dict, title: str = "") -> None:
-    """One world's paths, one colour per fusion strategy. ``paths``: name -> sequence of (x, y) in m."""
+    """One world's paths, one colour per fusion strategy. ``paths``: name -> sequence of (x, y) in m.
+
+    Paths often coincide: each has its own dash pattern, and the earlier ones are drawn wider
+    underneath, so every one stays visible where they overlap."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
     _draw_world(ax, world)
-    for k, (name, xy) in enumerate(sorted(paths.items())):
+    styles = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1)))
+    items = sorted(paths.items())
+    for k, (name, xy) in enumerate(items):
         arr = np.asarray(xy, dtype=float).reshape(-1, 2)
-        ax.plot(arr[:, 0], arr[:, 1], color=f"C{k}", label=name, linewidth=1.5)
+        ax.plot(arr[:, 0], arr[:, 1], color=f"C{k}", label=name, linestyle=styles[k % len(styles)],
+                linewidth=1.0 + 2.0 * (len(items) - 1 - k) / max(len(items) - 1, 1), alpha=0.85)
     ax.set_aspect("equal")
-    ax.legend(fontsize=8)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    _legend_below(ax, "path colour: the fusion strategy", ncol=4)
     ax.set_title(title)
     _save(plt, fig, path)

@@ -125,3 +125,35 @@ def test_did_you_mean_only_offers_a_close_name():
     assert suggest("heading", ["heading_deg", "x", "y"]) == "heading_deg"
     r = run("compare", "-w", TINY, "--fusion", "kalman")
     assert r.exit_code == 2 and "did you mean" not in r.output
+
+
+@pytest.mark.parametrize("columns", [100, 80])
+def test_compare_table_fits_columns_and_cuts_names_not_numbers(columns):
+    r = run("compare", "-w", TINY, "--fusion", "dif,weighted_sum", "--seeds", "1", "--jobs", "1",
+            env={"COLUMNS": str(columns)})
+    assert r.exit_code == 0, r.output
+    lines = r.stdout.splitlines()
+    assert all(len(line) <= columns for line in lines)
+    rows = [line for line in lines if line.startswith("tiny")]
+    assert len(rows) == 2
+    for row in rows:
+        numbers = row.split()[2:]  # goal, coll., t/o, then mean±std of the six indexes
+        assert len(numbers) == 9 and "…" not in " ".join(numbers)
+        assert all("±" in n for n in numbers[3:])
+
+
+def test_the_live_table_explains_itself_in_one_line():
+    from rich.console import Console
+
+    from difnav_cli.cli.live import LEGEND, step_table
+    from difnav_cli.config.rulebase import load_rulebase
+    from difnav_cli.cycle import ControlCycle
+    from difnav_cli.geometry import Pose
+
+    rec = ControlCycle.from_rulebase(load_rulebase("rules/paper.yaml")).step([2.0] * 16, Pose(0, 0, 0), (5.0, 0.0))
+    console = Console(width=100, record=True)
+    console.print(step_table(rec, 0.0, (0.0, 0.0, 0.0)))
+    lines = [line.strip() for line in console.export_text().splitlines()]
+    assert LEGEND in lines and len(LEGEND) <= 100
+    for word in ("R:", "share", "R_v", "green"):
+        assert word in LEGEND

@@ -85,18 +85,30 @@ def test_worlds_check_shows_the_warnings_of_a_valid_world(tmp_path):
     assert "W204" in res.output and ": ok:" in res.output
 
 
-def test_plain_lines_name_each_controller_covariance(tmp_path):
-    # "R[corridor]=..." went through rich markup, which took "[corridor]" for a style and dropped it
+def test_plain_lines_fit_100_columns_and_the_legend_names_each_controller(tmp_path):
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast"])
     assert res.exit_code == 0, res.output
-    line = next(ln for ln in res.output.splitlines() if ln.startswith("t="))
-    for name in ("corridor", "point_to_point", "obstacle_avoidance", "wall_following"):
-        assert f"R[{name}]=" in line
+    lines = res.output.splitlines()
+    progress = [ln for ln in lines if ln.startswith("t=")]
+    assert progress and all(len(ln) <= 100 for ln in progress)
+    assert all(ln.split("R=")[1].count("/") == 3 for ln in progress)  # four covariances
+    legend = "\n".join(lines[:lines.index(progress[0])])
+    assert "corridor/point_to_point/obstacle_avoidance/wall_following" in legend
+    assert all(len(ln) <= 100 for ln in legend.splitlines())
 
 
-def test_summary_columns_say_the_paper_measured_the_office():
+def test_summary_columns_belong_to_the_office_only():
     res = runner.invoke(app, ["sim", "--world", TINY, "--fast", "--no-live"])
+    assert res.exit_code == 0 and "the paper's office experiment" not in res.output
+    assert "paper" not in res.output.split("index")[1].splitlines()[0]  # no paper column
+    # tiny: 1.5 m straight ahead, the shortest path; at v_max = 0.3 m/s that takes 5 s
+    assert "ideal: shortest path 1.50 m at v_max 0.3 m/s" in res.output
+    rows = {ln.split("│")[1].strip(): [c.strip() for c in ln.split("│")[2:-1]]
+            for ln in res.output.splitlines() if ln.count("│") >= 4}
+    assert rows["Travelled distance"][-1] == "1.50 m" and rows["Elapsed time"][-1] == "5.00 s"
+    res = runner.invoke(app, ["sim", "--world", "office", "--fast", "--no-live"])
     assert res.exit_code == 0 and "paper, ideal: the paper's office experiment (Table 3)" in res.output
+    assert "57.30 s" in res.output and "56.70 s" in res.output  # the paper's time and its ideal
 
 
 @pytest.mark.parametrize("cmd", [

@@ -84,7 +84,7 @@ app = typer.Typer(
     help="Navigate a Pioneer 2-DX by fusing four controllers' outputs with a decentralised information "
     "filter whose covariances come from a fuzzy rule base (IFAC 2002).",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # difnav --install-completion (bash, zsh, fish, PowerShell)
     pretty_exceptions_enable=False,
 )
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import List, Optional
 
 import typer
+from rich import box
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
@@ -60,9 +62,9 @@ def compare(
     from difnav_cli.registry import UnknownName
     from difnav_cli.sim.world import load_runnable_world, load_world
 
-    console = Console(highlight=False)
-    if not console.is_terminal:
-        console = Console(highlight=False, width=170)  # a pipe or file: do not wrap the table at 80 columns
+    console = Console(highlight=False)  # its width: the terminal's, else COLUMNS, else 80 (rich's rule)
+    if not console.is_terminal and "COLUMNS" not in os.environ:
+        console = Console(highlight=False, width=100)  # a pipe or file: the table's natural width fits
     names = [f.strip() for f in fusion.split(",") if f.strip()]
     worlds = list(worlds or []) + list(more_worlds or [])
     with cli_errors():
@@ -101,20 +103,30 @@ def compare(
         task = progress.add_task("runs", total=len(job_list))
         results, interrupted = run_jobs(job_list, workers, on_done=lambda r: progress.advance(task))
     rows = aggregate(results)
-    table = Table(title=f"{len(results)} of {len(job_list)} runs" + (" (interrupted)" if interrupted else ""),
-                  header_style="bold")
+    # No rules between columns and two-line headers: the table is as wide as its values (about 90 columns).
+    # Too narrow a terminal cuts the world and strategy names, never a number (each numeric column is
+    # at least as wide as its widest value).
     left = any(r["left_map"] for r in rows)  # a column only when a robot left a map's bounds
-    for col in ("world", "fusion", "success", "coll.", "t/o", *(("left map",) if left else ()), "safety mm",
-                "clear. mm", "avg vel mm/s", "smooth deg", "dist m", "time s"):
-        table.add_column(col, justify="left" if col in ("world", "fusion") else "right")
+    headers = ("world", "fusion", "goal", "coll.", "t/o", *(("left\nmap",) if left else ()), "safety\nmm",
+               "clear.\nmm", "avg vel\nmm/s", "smooth\ndeg", "dist\nm", "time\ns")
     label = _labels([str(w) for w in worlds])
-    for r in rows:
-        table.add_row(label.get(r["world"], Path(r["world"]).stem), r["fusion"], f"{r['success']}/{r['runs']}", str(r["collisions"]),
-                      str(r["timeouts"]), *((str(r["left_map"]),) if left else ()), _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0),
-                      _fmt(r["clearance_mm_mean"], r["clearance_mm_std"], 0),
-                      _fmt(r["average_velocity_mm_s_mean"], r["average_velocity_mm_s_std"], 0),
-                      _fmt(r["smoothness_deg_mean"], r["smoothness_deg_std"], 2),
-                      _fmt(r["distance_m_mean"], r["distance_m_std"], 2), _fmt(r["time_s_mean"], r["time_s_std"], 1))
+    cells = [[label.get(r["world"], Path(r["world"]).stem), r["fusion"], f"{r['success']}/{r['runs']}",
+              str(r["collisions"]), str(r["timeouts"]), *((str(r["left_map"]),) if left else ()),
+              _fmt(r["safety_mm_mean"], r["safety_mm_std"], 0), _fmt(r["clearance_mm_mean"], r["clearance_mm_std"], 0),
+              _fmt(r["average_velocity_mm_s_mean"], r["average_velocity_mm_s_std"], 0),
+              _fmt(r["smoothness_deg_mean"], r["smoothness_deg_std"], 2),
+              _fmt(r["distance_m_mean"], r["distance_m_std"], 2), _fmt(r["time_s_mean"], r["time_s_std"], 1)]
+             for r in rows]
+    table = Table(title=f"{len(results)} of {len(job_list)} runs" + (" (interrupted)" if interrupted else ""),
+                  header_style="bold", box=box.SIMPLE_HEAD, show_edge=False, padding=(0, 0))
+    for k, col in enumerate(headers):
+        if k < 2:  # the names give way first: cut with an ellipsis
+            table.add_column(col, justify="left", overflow="ellipsis", min_width=4)
+        else:
+            widest = max([len(c[k]) for c in cells] + [len(part) for part in col.split("\n")])
+            table.add_column(col, justify="right", no_wrap=True, min_width=widest)
+    for c in cells:
+        table.add_row(*c)
     console.print(table)
     with cli_errors():
         if out is not None:

@@ -18,6 +18,9 @@ from rich.text import Text
 
 from difnav_cli.sim.indexes import PAPER_TABLE3, Indexes
 
+#: Under the live table: what its columns and rows mean, in one line.
+LEGEND = "R: covariance, lower = trusted (R_v, R_w: scaled); share: weight in fused v, w; green: leads w"
+
 
 def nav_text(nav: Any) -> str:
     """The navigator's line: its state, the sub-goal (m) and the route length left (m)."""
@@ -48,18 +51,26 @@ def step_table(rec: Any, t: float, pose: tuple[float, float, float], status: str
     table.add_row("(prior)", "", "", "", "", "", f"{rec.prior_share_v:.2f}", f"{rec.prior_share_w:.2f}", style="dim")
     table.add_row("fused", f"{rec.fused[0]:+.3f}", f"{rec.fused[1]:+.3f}", "", "", "", "", "", style="bold")
     table.add_row("command", f"{rec.command[0]:+.3f}", f"{rec.command[1]:+.3f}", "", "", "", "", "", style="bold cyan")
+    legend = Text(LEGEND, style="dim")  # a line of its own: a caption would wrap at the table's width
     if nav is not None:
-        return Group(head, Text(nav_text(nav), style="bold magenta"), table)
-    return Group(head, table)
+        return Group(head, Text(nav_text(nav), style="bold magenta"), table, legend)
+    return Group(head, table, legend)
+
+
+def plain_legend(names) -> list[str]:
+    """The lines printed once above the plain progress lines: what each field is (each <= 100 chars)."""
+    return ["progress: t s, x y m, th deg, goal = distance to it m, v m/s and w rad/s commanded,",
+            f"  R = covariances of {'/'.join(names)} (* leads w)"]
 
 
 def plain_line(rec: Any, t: float, pose: tuple[float, float, float], nav: Any = None) -> str:
-    """One line per report for non-terminal output."""
+    """One progress line for non-terminal output, at most 100 characters (the navigator's state, when
+    there is one, goes on a line of its own before it)."""
     lead = max(range(len(rec.names)), key=lambda i: rec.share_w[i]) if rec.names else -1
-    return ((nav_text(nav) + " " if nav is not None else "") +f"t={t:6.1f}s x={pose[0]:6.2f} y={pose[1]:6.2f} th={math.degrees(pose[2]):7.1f}deg "
-            f"goal={rec.distance_to_goal:5.2f}m v={rec.command[0]:+.3f} w={rec.command[1]:+.3f} "
-            f"lead={rec.names[lead] if lead >= 0 else '-'} "
-            + " ".join(f"R[{n}]={r:.3g}" for n, r in zip(rec.names, rec.R)))
+    covariances = "/".join(f"{r:.3g}" + ("*" if i == lead else "") for i, r in enumerate(rec.R))
+    line = (f"t={t:6.1f} x={pose[0]:6.2f} y={pose[1]:6.2f} th={math.degrees(pose[2]):6.1f} "
+            f"goal={rec.distance_to_goal:5.2f} v={rec.command[0]:+.2f} w={rec.command[1]:+.2f} R={covariances}")
+    return (nav_text(nav) + "\n" if nav is not None else "") + line
 
 
 class LiveView:
@@ -75,6 +86,7 @@ class LiveView:
         self._live: Live | None = None
         self._last_draw = 0.0
         self._last_plain = -math.inf
+        self._legend_shown = False
 
     def __enter__(self) -> "LiveView":
         if self.enabled and self.tty:
@@ -92,7 +104,11 @@ class LiveView:
                 self._live.update(step_table(rec, t, pose, status, nav), refresh=True)
                 self._last_draw = now
         elif force or t - self._last_plain >= self.plain_every - 1e-9:
-            # markup=False: "R[corridor]=..." is text, not a rich style tag (which would be swallowed)
+            if not self._legend_shown:
+                for line in plain_legend(rec.names):
+                    self.console.print(line, highlight=False, soft_wrap=True, markup=False)
+                self._legend_shown = True
+            # markup=False: the line is text, not rich markup
             self.console.print(plain_line(rec, t, pose, nav), highlight=False, soft_wrap=True, markup=False)
             self._last_plain = t
 
@@ -102,13 +118,36 @@ class LiveView:
             self._live = None
 
 
-def summary_table(ind: Indexes, outcome: str, title: str = "Performance indexes (paper's Table 3)") -> Table:
-    """This run's indexes beside the paper's obtained and ideal values."""
-    # The paper measured one world, its office (worlds/office.yaml): its columns are that run's figures
-    # whatever the world of this one; the caption says so (a wider header would wrap the title).
-    table = Table(title=f"{title} — outcome: {outcome}", header_style="bold",
-                  caption="paper, ideal: the paper's office experiment (Table 3)")
-    for col in ("index", "this run", "paper", "ideal"):
+def is_paper_office(world: Any) -> bool:
+    """Whether a world is the paper's office experiment (worlds/office.yaml, from (0, 0) to (12, 5)):
+    only then do the paper's Table 3 figures belong beside a run's."""
+    return (world is not None and getattr(world, "name", None) == "office" and world.goal is not None
+            and tuple(world.goal) == (12.0, 5.0) and world.start is not None
+            and (world.start.x, world.start.y) == (0.0, 0.0))
+
+
+def ideal_figures(distance_m: float | None, v_max: float) -> dict[str, float | None]:
+    """The ideal indexes of a run whose shortest way to its goal is ``distance_m`` (m, None unknown)
+    driven at ``v_max`` (m/s): that length, its time at v_max, v_max itself and no turning."""
+    return {"safety_mm": None, "average_velocity_mm_s": v_max * 1000.0, "smoothness_deg": 0.0,
+            "distance_m": distance_m, "time_s": None if distance_m is None else distance_m / v_max}
+
+
+def summary_table(ind: Indexes, outcome: str, title: str = "Performance indexes (paper's Table 3)", *,
+                  paper: bool = False, ideal: dict | None = None, ideal_note: str = "") -> Table:
+    """This run's indexes beside the ideal ones, and beside the paper's Table 3 when ``paper`` (the
+    paper's office experiment: then the ideal column is the paper's too). ``ideal``: ideal_figures()."""
+    if paper:
+        ideal = {key: value[1] for key, value in PAPER_TABLE3.items()}
+        caption = "paper, ideal: the paper's office experiment (Table 3)"
+    else:
+        caption = f"ideal: {ideal_note}" if ideal is not None and ideal_note else None
+    heading = f"{title} — outcome: {outcome}"
+    # as wide as its title and caption, so neither wraps (rich still keeps the table within the terminal)
+    table = Table(title=heading, header_style="bold", caption=caption,
+                  min_width=max(len(heading), len(caption or "")) + 2)
+    columns = ["index", "this run"] + (["paper"] if paper else []) + (["ideal"] if ideal is not None else [])
+    for col in columns:
         table.add_column(col, justify="left" if col == "index" else "right")
     rows = [
         ("Safety (least sonar)", ind.safety_mm, "mm", "safety_mm"),
@@ -117,11 +156,75 @@ def summary_table(ind: Indexes, outcome: str, title: str = "Performance indexes 
         ("Travelled distance", ind.distance_m, "m", "distance_m"),
         ("Elapsed time", ind.time_s, "s", "time_s"),
     ]
-    for label, value, unit, key in rows:
-        paper, ideal = PAPER_TABLE3[key]
+
+    def shown(value, unit):
         fmt = "{:.2f}" if unit in ("m", "deg", "s") else "{:.0f}"
-        mine = f"{fmt.format(value)} {unit}" if math.isfinite(value) else "-"  # e.g. no sonar reading yet
-        table.add_row(label, mine, f"{fmt.format(paper)} {unit}", f"{fmt.format(ideal)} {unit}")
+        return f"{fmt.format(value)} {unit}" if value is not None and math.isfinite(value) else "-"
+
+    for label, value, unit, key in rows:
+        cells = [label, shown(value, unit)]  # '-': e.g. no sonar reading yet
+        if paper:
+            cells.append(shown(PAPER_TABLE3[key][0], unit))
+        if ideal is not None:
+            cells.append(shown(ideal.get(key), unit))
+        table.add_row(*cells)
     if ind.clearance_mm is not None:
-        table.add_row("True clearance (body)", f"{ind.clearance_mm:.0f} mm", "-", "-")
+        table.add_row("True clearance (body)", f"{ind.clearance_mm:.0f} mm", *["-"] * (len(columns) - 2))
     return table
+
+
+def world_ideal(world: Any, start: tuple[float, float], goal: tuple[float, float], radius: float,
+                v_max: float) -> tuple[dict, str]:
+    """(ideal_figures, caption note) of a world: its shortest collision-free path at v_max."""
+    from difnav_cli.sim.paths import shortest_path_length
+    from difnav_cli.sim.world import navigable
+
+    length = shortest_path_length(navigable(world), start, goal, radius)
+    if length is None:
+        return ideal_figures(None, v_max), f"no path for the body; v_max {v_max:g} m/s"
+    return ideal_figures(length, v_max), f"shortest path {length:.2f} m at v_max {v_max:g} m/s"
+
+
+def run_summary(result: Any, world: Any, rb: Any, title: str) -> Table:
+    """The summary of a simulated run: beside the paper's Table 3 in its office, else beside the
+    world's own ideal (its shortest path at v_max)."""
+    if is_paper_office(world):
+        return summary_table(result.indexes, result.outcome, title, paper=True)
+    ideal, note = world_ideal(world, (world.start.x, world.start.y), tuple(world.goal), rb.robot.radius,
+                              rb.robot.v_max)
+    return summary_table(result.indexes, result.outcome, title, ideal=ideal, ideal_note=note)
+
+
+def log_summary(ind: Indexes, outcome: str, title: str, header: dict, world: Any = None) -> Table:
+    """The summary of a run log: the paper's columns for its office, else the ideal of the log's own
+    world and goal (the shortest path), or of the straight line to its goal when there is no world."""
+    from difnav_cli.params import RobotParams
+
+    v_max, radius = RobotParams().v_max, RobotParams().radius
+    if header.get("rules"):
+        try:
+            from difnav_cli.config.rulebase import load_rulebase
+
+            robot = load_rulebase(header["rules"]).robot
+            v_max, radius = robot.v_max, robot.radius
+        except Exception:  # a log read elsewhere: the rule base's defaults
+            pass
+    if world is None and header.get("world"):
+        try:
+            from difnav_cli.sim.world import load_world
+
+            world = load_world(header["world"])
+        except Exception:  # the header's path is relative to where the run was started
+            world = None
+    goal, start = header.get("goal"), header.get("start")
+    if world is not None and is_paper_office(world) and goal in (None, [12.0, 5.0]):
+        return summary_table(ind, outcome, title, paper=True)
+    if goal is None:
+        return summary_table(ind, outcome, title)
+    start_xy = tuple(start[:2]) if start else (0.0, 0.0)
+    if world is not None:
+        ideal, note = world_ideal(world, start_xy, tuple(goal), radius, v_max)
+    else:
+        ideal = ideal_figures(math.dist(start_xy, goal), v_max)
+        note = f"straight line {ideal['distance_m']:.2f} m at v_max {v_max:g} m/s"
+    return summary_table(ind, outcome, title, ideal=ideal, ideal_note=note)

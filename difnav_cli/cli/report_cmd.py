@@ -9,7 +9,7 @@ import typer
 from rich.console import Console
 
 from difnav_cli.cli.common import cli_errors, err_console
-from difnav_cli.cli.live import summary_table
+from difnav_cli.cli.live import log_summary
 
 
 def register(app: typer.Typer) -> None:
@@ -58,7 +58,7 @@ def report(
         outcome = (rl.summary or {}).get("outcome", "incomplete (no summary record)")
         if rl.truncated:
             outcome += ", last line truncated"
-        console.print(summary_table(ind, outcome, title=report_title(log.name, rl.header)))
+        console.print(log_summary(ind, outcome, report_title(log.name, rl.header), rl.header or {}, w))
         if plot_path is not None:
             from difnav_cli.errors import DifnavError
             from difnav_cli.plot import plot_log

@@ -12,7 +12,7 @@ from rich.table import Table
 
 from difnav_cli import __version__
 from difnav_cli.cli.common import check_outputs, cli_errors, err_console, finite, rules_file
-from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.cli.live import LiveView, ideal_figures, summary_table
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
 
@@ -152,7 +152,11 @@ def run(
                                      navigator=navigator, frame=frame,
                                      on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
         sigterm.finishing()  # the robot is stopped and closed: now the summary and the log's end, uncut
-        console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}"))
+        start = (frame.x, frame.y) if frame is not None else (0.0, 0.0)  # odometry starts at 0 without a map
+        console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}",
+                                    ideal=ideal_figures(math.dist(start, g), rb.robot.v_max),
+                                    ideal_note=f"straight line {math.dist(start, g):.2f} m at v_max "
+                                               f"{rb.robot.v_max:g} m/s"))
         st = result.stats
         med, p99 = result.latency_summary()
         link_table = Table(title="link", header_style="bold")
@@ -173,7 +177,7 @@ def run(
                 from difnav_cli.plot import plot_run
 
                 plot_run(plot, world, steps, title=f"live session: {result.outcome}", routes=routes, events=events,
-                         learned=navigator.learned_cells() if navigator is not None else None)
+                         learned=navigator.learned_cells() if navigator is not None else None, goal=g)
                 console.print(f"plot: {plot}")
     finally:
         sigterm.__exit__()

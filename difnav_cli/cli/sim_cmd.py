@@ -12,7 +12,7 @@ from rich.console import Console
 
 from difnav_cli import __version__
 from difnav_cli.cli.common import check_outputs, cli_errors, finite, rules_file, world_file
-from difnav_cli.cli.live import LiveView, summary_table
+from difnav_cli.cli.live import LiveView, run_summary
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
 
@@ -96,7 +96,7 @@ def sim(
                 simulation.interrupt()
             stop.finishing()  # the summary, the log's last line and the plot are written whatever is pressed now
         result = simulation.result()
-        console.print(summary_table(result.indexes, result.outcome, title=f"{w.name} — seed {seed}"))
+        console.print(run_summary(result, w, rb, title=f"{w.name} — seed {seed}"))
         if writer:
             writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
             console.print(f"run log: {log} ({writer.lines} lines)")
