@@ -150,35 +150,41 @@ class ObstacleAvoidance(Controller):
         bearing = math.remainder(math.atan2(gy - pose.y, gx - pose.x) - pose.theta, _TAU)  # [-pi, pi]
         f = situation.features
         if p.free_on == "path":
-            free = self._path_gaps(f.ranges)
+            def free(j: int) -> float:
+                return self._path_gap(j, f.ranges)
         else:
-            free = f.ranges[:len(FRONT)]
+            widened = f.ranges[:len(FRONT)]
             for _ in range(p.widen):
-                free = erode(free)
-        cap, bias = p.range_cap, p.goal_bias
-        best = -math.inf
-        best_dir, best_cos, best_free = 0.0, 1.0, 0.0
-        for r, (direction, c) in zip(free, _DIRECTIONS):  # strict >: ties go to the first in ring order
-            score = (r if r < cap else cap) - bias * abs(direction - bearing)
-            if score > best:
-                best, best_dir, best_cos, best_free = score, direction, c, r
+                widened = erode(widened)
+            free = widened.__getitem__
+        cap = p.range_cap
+        penalty = [p.goal_bias * abs(direction - bearing) for direction, _ in _DIRECTIONS]
+        best, best_j, best_free = -math.inf, None, 0.0
+        # The directions in the order of their goal penalty (a stable sort: ties keep ring order). A
+        # direction scores at most range_cap - its penalty, so once that is below the best none further
+        # can win: in open space one or two directions are measured instead of eight. Ties go to the
+        # first in ring order, as in a scan of all eight.
+        for j in sorted(range(len(_DIRECTIONS)), key=penalty.__getitem__):
+            if cap - penalty[j] < best:
+                break
+            r = free(j)
+            score = (r if r < cap else cap) - penalty[j]
+            if score > best or (score == best and j < best_j):
+                best, best_j, best_free = score, j, r
+        direction, c = _DIRECTIONS[best_j] if best_j is not None else (0.0, 1.0)  # None: a NaN bearing
         k = speed_factor(best_free if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
         m = p.min_speed_factor
-        v = self.robot.v_max * k * (best_cos if best_cos > m else m)
-        return v, p.k_w * best_dir
+        return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
 
-    def _path_gaps(self, ranges) -> list[float]:
-        """free_on path: path_gap of each front direction (m, >= 0), from the precomputed table."""
+    def _path_gap(self, j: int, ranges) -> float:
+        """free_on path: path_gap of front direction j (m, >= 0), from the precomputed table."""
         h2 = self._half_width ** 2
-        gaps = []
-        for rows in self._table:
-            g = math.inf
-            for i, a0, a1, l0, l1, lo, hi in rows:
-                r = ranges[i]
-                if lo < r < hi:
-                    lat = l0 + r * l1
-                    gap = a0 + r * a1 - math.sqrt(h2 - lat * lat)
-                    if gap < g:
-                        g = gap
-            gaps.append(0.0 if g < 0.0 else g)
-        return gaps
+        g = math.inf
+        for i, a0, a1, l0, l1, lo, hi in self._table[j]:
+            r = ranges[i]
+            if lo < r < hi:
+                lat = l0 + r * l1
+                gap = a0 + r * a1 - math.sqrt(h2 - lat * lat)
+                if gap < g:
+                    g = gap
+        return 0.0 if g < 0.0 else g
