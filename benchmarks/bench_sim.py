@@ -34,35 +34,38 @@ def main() -> None:
     Simulation.create(world, rb, seed=0, keep_samples=False)  # the grid's EDT and surface orientations
     t_build = time.perf_counter() - t_build
     compiled = sonar_model._Ring is not None
-    steps, wall, simulated = episodes(world, rb, args.seeds)
+    steps, wall, simulated, cpu = episodes(world, rb, args.seeds)
     rate = steps / wall
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"bench_sim: world {Path(args.world).name}, {args.seeds} episodes, {steps} steps, "
           f"sonar ring read {'compiled (_ring.c)' if compiled else 'numpy (extension not built)'}")
     print(f"  steps/s            {rate:10.0f}   (target >= 10000)")
+    print(f"  steps/s, CPU time  {steps / cpu:10.0f}   (per second of CPU time: "
+          f"a busy machine does not lower it)")
     print(f"  per step           {1e6 / rate:10.1f} us")
     print(f"  simulated/real     {simulated / wall:10.0f} x")
     print(f"  first-episode setup {t_build * 1e3:9.1f} ms  (target <= 300, no disk cache)")
     print(f"  peak memory        {peak:10.1f} MB  (target <= 200)")
     if compiled:
         sonar_model._Ring = None
-        steps, wall, _ = episodes(world, rb, 1)
+        steps, wall, _, _ = episodes(world, rb, 1)
         print(f"  steps/s, numpy ring {steps / wall:9.0f}   (one episode without the extension: "
               f"{rate / (steps / wall):.1f}x slower)")
 
 
-def episodes(world, rb, seeds: int) -> tuple[int, float, float]:
-    """Steps, wall time (s) and simulated time (s) of ``seeds`` office episodes, stepped to their end."""
-    steps, wall, simulated = 0, 0.0, 0.0
+def episodes(world, rb, seeds: int) -> tuple[int, float, float, float]:
+    """Steps, wall time (s), simulated time (s) and CPU time (s) of ``seeds`` episodes, stepped to their end."""
+    steps, wall, simulated, cpu = 0, 0.0, 0.0, 0.0
     for seed in range(seeds):
         sim = Simulation.create(world, rb, seed=seed, keep_samples=False)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         while not sim.done:
             sim.step()
             steps += 1
         wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         simulated += sim.t
-    return steps, wall, simulated
+    return steps, wall, simulated, cpu
 
 
 if __name__ == "__main__":
