@@ -145,12 +145,13 @@ class ControlCycle:
 
     def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float], *,
              target: tuple[float, float] | None = None,
-             override: tuple[float, float] | None = None) -> StepRecord:
+             override: tuple[float, float] | None = None, forward_only: bool = False) -> StepRecord:
         """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord.
 
         target: the point the controllers steer to (the navigator's sub-goal; default the goal);
         the goal alone decides distance_to_goal and goal_reached. override: a (v m/s, w rad/s) that
-        replaces the fused command (the navigator's recovery), still under the limits.
+        replaces the fused command (the navigator's recovery), still under the limits. forward_only:
+        the fused v is kept >= 0 (the navigator's: only a recovery backs off, watching the rear sonars).
         """
         held = self.hold.update(ranges)
         f = extract_features(held, self.sonar.max_range)
@@ -170,6 +171,8 @@ class ControlCycle:
             self.limiter.reset()
         else:
             v, w = (result.v, result.w) if override is None else override
+            if forward_only and v < 0.0:
+                v = 0.0
             command = self.limiter.apply(v, w)
         return StepRecord(features=f, names=self.names, proposals=proposals, R=R, fusion=result, command=command,
                           distance_to_goal=distance, goal_reached=reached,

@@ -41,6 +41,10 @@ class NavigatorParams:
     replan_period: float = param(1.0, unit="s", gt=0.0, doc="replan at least this often")
     off_route: float = param(0.35, unit="m", gt=0.0,
                              doc="replan at once when the robot is farther than this from its route")
+    forward_only: bool = param(True, doc="outside a recovery the fused v is kept >= 0: the goal handover of corridor "
+                                         "and wall following reverses (v = v0 cos th) toward a sub-goal behind "
+                                         "the robot, blind, which clipped door edges; backing off is recovery's, "
+                                         "with its rear sonar check")
     learn: bool = param(True, doc="learn obstacles the map lacks from the sonar (occupancy grid with decay)")
     recover: bool = param(True, doc="detect 'no progress' and run the recovery behaviours; off = never stuck")
 
@@ -65,7 +69,8 @@ class NavStep(NamedTuple):
     target: the sub-goal (x, y) m the controllers steer to; state: FOLLOW, ROTATE, BACK_OFF, REPLAN or
     STUCK; remaining: route length left (m, inf without a route); override: (v m/s, w rad/s) that
     replaces the fused command during a recovery, else None; events: recovery events of this cycle;
-    route: the new route when this cycle replanned, else None.
+    route: the new route when this cycle replanned, else None; forward_only: the fused v is to be
+    kept >= 0 (NavigatorParams.forward_only; never during a recovery's own command).
     """
 
     target: tuple[float, float]
@@ -74,6 +79,7 @@ class NavStep(NamedTuple):
     override: tuple[float, float] | None
     events: tuple
     route: Any
+    forward_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -235,7 +241,7 @@ class Navigator:
                     self._force = True
         self.state = state
         self.last = NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
-                            new_route)
+                            new_route, self.p.forward_only and override is None)
         return self.last
 
     def _project(self, xy) -> tuple[float, float]:

@@ -107,7 +107,8 @@ def run_session(
                         rec = cycle.step(state.ranges, pose, goal)
                     else:
                         nav = navigator.update(t, pose, state.ranges)
-                        rec = cycle.step(state.ranges, pose, goal, target=nav.target, override=nav.override)
+                        rec = cycle.step(state.ranges, pose, goal, target=nav.target, override=nav.override,
+                                  forward_only=nav.forward_only)
                     heard = [math.isfinite(a) for a in state.ages]
                     if not any(heard):
                         link.send_velocity(0.0, 0.0)
