@@ -303,3 +303,17 @@ def test_period_skips_updates_and_bad_parameters_are_refused():
         grid(OccupancyParams(threshold=4.0))
     with pytest.raises(ValueError, match="shape"):
         LearnedGrid((10, 10), 0.05, (0.0, 0.0), None, np.zeros((10, 11), dtype=bool))
+
+
+def test_forget_returns_every_cell_to_the_prior_and_counts_as_a_change():
+    prior = np.zeros((120, 160), dtype=bool)
+    prior[:, 60:62] = True
+    g = LearnedGrid((120, 160), 0.05, (-2.0, -3.0), OccupancyParams(half_life=0.0), prior)
+    g.mark(0.0, 1.0, 0.3)
+    g.update(Pose(0.0, 0.0, 0.0), ring(s3=0.8), 0.0)
+    v = g.version
+    g.forget()
+    assert g.version == v + 1 and not g.blocked().any() and len(g.take_new_blocked()) == 0
+    L = g.log_odds()
+    assert np.all(L[~np.isnan(L)] == 0.0) and np.isnan(L).sum() == 120 // 2  # the wall's column of cells
+    assert np.array_equal(g.occupied(), prior)

@@ -202,8 +202,8 @@ def test_progress_between_recoveries_resets_the_count():
     assert [e[1] for e in events_of(ds, "stuck")] == pytest.approx([51.2])
 
 
-def test_a_replanned_route_is_no_progress():
-    # the navigator replans on its own (rebase): a shorter route is no progress, and the clock runs on
+def test_a_replanned_route_is_neither_progress_nor_setback():
+    # a shorter route (10 -> 7 m, on the spot) is no progress: the clock runs on from the last progress
     run = Run()
     for t in times(0.0, 2.0):
         run.step(t, 10.0, BLOCKED_AHEAD)
@@ -211,14 +211,28 @@ def test_a_replanned_route_is_no_progress():
     for t in times(2.1, 4.9):
         assert run.step(t, 7.0, BLOCKED_AHEAD).state == FOLLOW
     assert run.step(5.0, 7.0, BLOCKED_AHEAD).state == ROTATE
-    # a longer route after a rebase: progress counts from its length
+    # a longer route (10 -> 15 m) is no setback: 0.25 m along it is progress
     run = Run()
     run.step(0.0, 10.0, BLOCKED_AHEAD)
     run.rec.rebase()
     run.step(1.0, 15.0, BLOCKED_AHEAD)
-    run.step(4.0, 14.8, BLOCKED_AHEAD)  # 0.2 m down the new route: progress at 4.0
-    assert run.step(8.9, 14.8, BLOCKED_AHEAD).state == FOLLOW
-    assert run.step(9.0, 14.8, BLOCKED_AHEAD).state == ROTATE
+    run.step(4.0, 14.75, BLOCKED_AHEAD)  # progress at 4.0
+    assert run.step(8.9, 14.75, BLOCKED_AHEAD).state == FOLLOW
+    assert run.step(9.0, 14.75, BLOCKED_AHEAD).state == ROTATE
+    # replanned every second while creeping at 0.1 m/s: the jumps are 0 and the creep adds up to progress
+    run = Run()
+    for k in range(0, 121):
+        t = k / 10
+        if k % 10 == 0:
+            run.rec.rebase()
+        assert run.step(t, 10.0 - 0.01 * k, BLOCKED_AHEAD).state == FOLLOW
+    # two routes swapped on the spot (10 m / 12 m) are no progress
+    run = Run()
+    states = []
+    for k in range(0, 51):
+        run.rec.rebase()
+        states.append(run.step(k / 10, 10.0 if k % 2 else 12.0, BLOCKED_AHEAD).state)
+    assert states[:50] == [FOLLOW] * 50 and states[50] == ROTATE
 
 
 def test_no_route_is_no_progress_and_reset_starts_over():

@@ -216,6 +216,13 @@ class LearnedGrid:
         #: incremented by each update or mark that made a cell a learned obstacle
         self.version = 0
 
+    def forget(self) -> None:
+        """Forget the learned obstacles and free space (every cell back to the prior), keeping the clock:
+        for when learned cells close the only way (a person who stood in a door)."""
+        self._m = np.where(self._prior_coarse, np.nan, 0.0).ravel()
+        self._new = []
+        self.version += 1
+
     # -- time ------------------------------------------------------------------------------------
     def _advance(self, t: float) -> None:
         """Move the grid's clock to t (s; never backwards) and the decay scale with it."""

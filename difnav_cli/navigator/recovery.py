@@ -129,9 +129,11 @@ def rear_free_travel(ranges: Sequence[float], radius: float, half_cone: float = 
 class Recovery:
     """Stuck detection and recovery for one run. params: RecoveryParams; robot: RobotParams (limits, radius).
 
-    Call ``update`` once per control cycle; ``reset`` at the start of a run; ``rebase`` when the route
-    changed outside a recovery (its length left jumps: progress is measured on the new route from then,
-    while the time since the last progress keeps running, so replanning on the spot is no progress).
+    Call ``update`` once per control cycle; ``reset`` at the start of a run; ``rebase`` whenever a new
+    route is adopted outside a recovery: the jump of the length left between the last update and the
+    next is then not counted (a longer route around a learned obstacle is not a setback, a shorter one
+    not progress, two routes swapped on the spot are no progress), while the time since the last
+    progress keeps running.
     """
 
     def __init__(self, params: RecoveryParams | None = None, robot: RobotParams | None = None):
@@ -147,6 +149,7 @@ class Recovery:
         self.tries = 0
         self._ref = math.inf  # the last low of cost-to-go (m)
         self._best = math.inf  # the lowest cost-to-go on this route, across recoveries (m)
+        self._last = math.inf  # the cost-to-go of the last update (m)
         self._t_ref: float | None = None  # when it was set (s)
         self._rebase = False
         self._t_phase = 0.0
@@ -155,7 +158,7 @@ class Recovery:
         self._stuck_pose: Pose | None = None
 
     def rebase(self) -> None:
-        """The route changed: take the next cost-to-go as the new reference."""
+        """A new route: the next update's cost-to-go jump from the last one is not progress (nor a setback)."""
         self._rebase = True
 
     # -- the machine ------------------------------------------------------------------------------
@@ -181,9 +184,17 @@ class Recovery:
         p = self.params
         if self._t_ref is None:
             self._t_ref = t
-        if self._rebase and cost == cost:
+        if self._rebase and cost < math.inf:  # NaN: False, the rebase waits for a route
             self._rebase = False
-            self._ref = self._best = cost
+            last = self._last
+            if last < math.inf and self._ref < math.inf:
+                # the references move with the jump: the new route's length is neither progress nor setback
+                jump = cost - last
+                self._ref += jump
+                self._best += jump
+            else:  # after no route, the new route's length is the reference
+                self._ref = self._best = cost
+        self._last = cost
         if cost < math.inf and cost <= self._ref - p.min_progress:  # inf - x is inf: the first finite cost anchors
             if self._ref < math.inf and cost <= self._best - p.min_progress:
                 # progress beyond the best ever reached resets the count; coming back to where the last
