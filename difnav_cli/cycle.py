@@ -138,10 +138,13 @@ class ControlCycle:
         return cls(Supervisor(rb.fuzzy), controllers, fusion, rb.robot, rb.sonar)
 
     def reset(self) -> None:
-        """Start of a run: empty the sonar hold, return the filter to its prior, previous command 0."""
+        """Start of a run: empty the sonar hold, return the filter to its prior, previous command 0, and
+        let each controller forget what it kept (obstacle avoidance's committed side)."""
         self.hold.reset()
         self.fusion.reset()
         self.limiter.reset()
+        for c in self.controllers:
+            c.reset()
 
     def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float], *,
              target: tuple[float, float] | None = None,

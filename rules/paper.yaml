@@ -132,6 +132,9 @@ controllers:
                         #   body's free travel along it before it meets a front sonar's hit point (catches a
                         #   wall end at +-30 deg in the body's way, which a widened range misses). docs/TUNING.md
     path_margin: 0.05   # m, >= 0: free_on path takes the body as a disc of radius robot.radius + path_margin
+    commit: false       # true | false: keep turning to the side chosen last while the front is blocked (d_min <
+                        #   commit_clear) unless the other side scores commit_margin more; ends the +-10 deg stall.
+                        #   Off here: the paper's law. rules/navigate.yaml turns it on
   wall_following:
     type: wall_following
     d_ref: 1.5          # m, > 0: distance held from the nearer wall (1.5 m hands over to point-to-point)

@@ -1,7 +1,9 @@
 """The controller seam: one small class per control law, registered under its YAML name.
 
 A controller receives the situation (features, pose, goal) and proposes (v, w) in m/s and rad/s.
-It touches no device and keeps no hidden global state, so it can be built and tested offline.
+It touches no device and keeps no hidden global state, so it can be built and tested offline; what
+it keeps from one cycle to the next (obstacle avoidance's committed side) it forgets in ``reset``,
+which ControlCycle.reset calls at the start of every run.
 To add one: write a module with a ``Params`` frozen dataclass (fields declared with ``param``) and a
 class with ``propose``; decorate it with ``@CONTROLLERS.register("name")``; import the module in
 ``controllers/__init__.py``.
@@ -39,6 +41,9 @@ class Controller:
     def propose(self, situation: Situation) -> tuple[float, float]:
         """Return the proposed (v [m/s], w [rad/s]) for this situation."""
         raise NotImplementedError
+
+    def reset(self) -> None:
+        """Start of a run: forget whatever was kept from earlier cycles (most controllers keep nothing)."""
 
 
 CONTROLLERS: Registry[type[Controller]] = Registry("controller")

@@ -14,6 +14,8 @@ _TAU = 2.0 * math.pi
 
 @dataclass(frozen=True)
 class ObstacleAvoidanceParams:
+    """Obstacle avoidance (SPEC §6): turn gain, the speed law, how directions are scored, the committed side."""
+
     k_w: float = param(1.0, unit="1/s", gt=0.0, doc="turn gain toward the chosen direction: w = k_w * direction")
     d_slow: float = param(0.6, unit="m", gt=0.0, doc="start slowing down below this frontal distance")
     d_stop: float = param(0.25, unit="m", ge=0.0, doc="frontal distance at which v reaches 0")
@@ -32,10 +34,20 @@ class ObstacleAvoidanceParams:
                              "+-30 deg, 0.25 m away, in the body's way, which a widened range misses)")
     path_margin: float = param(0.05, unit="m", ge=0.0,
                                doc="free_on path: the body is taken as a disc of radius robot.radius + this")
+    commit: bool = param(False,
+                         doc="keep turning to the side (left/right) chosen last while the front is blocked, "
+                             "unless the other side's best score beats it by commit_margin: ends the stall where "
+                             "the +-10 deg directions tie and the goal's bearing flips the choice every cycle")
+    commit_margin: float = param(0.3, unit="m", ge=0.0,
+                                 doc="commit: how much better (in score, m) the other side must be to switch")
+    commit_clear: float = param(1.0, unit="m", gt=0.0,
+                                doc="commit: the side is forgotten once the least frontal reading d_min is at least this")
 
 
 #: Axis direction (rad) and its cosine for each front sonar 0..7 (+90 .. -90 deg), in ring order.
 _DIRECTIONS = tuple((SONAR_POSES[i][2], math.cos(SONAR_POSES[i][2])) for i in FRONT)
+#: commit: +1 for the directions left of the heading, -1 for those right of it
+_SIDES = tuple(1 if d > 0.0 else -1 for d, _ in _DIRECTIONS)
 assert FRONT == tuple(range(len(FRONT)))  # propose() zips the ring's first sonars with _DIRECTIONS
 
 
@@ -134,6 +146,9 @@ class ObstacleAvoidance(Controller):
     direction instead: the widened range missed a wall end at +30 deg, 0.25 m away, while the
     robot drove at full speed toward -10 deg and clipped it (open_room).
     Ties go to the first sonar in ring order (left first).
+    ``commit`` (off by default, so rules/paper.yaml is unchanged) keeps the side chosen last while the
+    front is blocked (hysteresis of ``commit_margin``); the side is the controller's only state, and
+    ``reset`` (called by ControlCycle.reset) forgets it.
     """
 
     Params = ObstacleAvoidanceParams
@@ -142,6 +157,11 @@ class ObstacleAvoidance(Controller):
         super().__init__(params, robot)
         self._half_width = robot.radius + params.path_margin
         self._table = path_table(self._half_width) if params.free_on == "path" else ()
+        self._side = 0  # commit: the side turned to last (+1 left, -1 right), 0 = none
+
+    def reset(self) -> None:
+        """Start of a run: no side committed to."""
+        self._side = 0
 
     def propose(self, situation: Situation) -> tuple[float, float]:
         p = self.params
@@ -160,21 +180,52 @@ class ObstacleAvoidance(Controller):
         cap = p.range_cap
         penalty = [p.goal_bias * abs(direction - bearing) for direction, _ in _DIRECTIONS]
         best, best_j, best_free = -math.inf, None, 0.0
-        # The directions in the order of their goal penalty (a stable sort: ties keep ring order). A
-        # direction scores at most range_cap - its penalty, so once that is below the best none further
-        # can win: in open space one or two directions are measured instead of eight. Ties go to the
-        # first in ring order, as in a scan of all eight.
-        for j in sorted(range(len(_DIRECTIONS)), key=penalty.__getitem__):
-            if cap - penalty[j] < best:
-                break
-            r = free(j)
-            score = (r if r < cap else cap) - penalty[j]
-            if score > best or (score == best and j < best_j):
-                best, best_j, best_free = score, j, r
+        if p.commit:  # every direction is measured: the committed side's best may not be the best overall
+            frees = [free(j) for j in range(len(_DIRECTIONS))]
+            best_j = self._committed(frees, penalty, f.d_min)
+            best_free = frees[best_j] if best_j is not None else 0.0
+        else:
+            # The directions in the order of their goal penalty (a stable sort: ties keep ring order). A
+            # direction scores at most range_cap - its penalty, so once that is below the best none further
+            # can win: in open space one or two directions are measured instead of eight. Ties go to the
+            # first in ring order, as in a scan of all eight.
+            for j in sorted(range(len(_DIRECTIONS)), key=penalty.__getitem__):
+                if cap - penalty[j] < best:
+                    break
+                r = free(j)
+                score = (r if r < cap else cap) - penalty[j]
+                if score > best or (score == best and j < best_j):
+                    best, best_j, best_free = score, j, r
         direction, c = _DIRECTIONS[best_j] if best_j is not None else (0.0, 1.0)  # None: a NaN bearing
         k = speed_factor(best_free if p.slow_on == "direction" else f.d_min, p.d_slow, p.d_stop)
         m = p.min_speed_factor
         return self.robot.v_max * k * (c if c > m else m), p.k_w * direction
+
+    def _committed(self, frees, penalty, d_min: float) -> int | None:
+        """commit: index of the chosen front direction (None: no score, a NaN bearing). The best of each
+        side (ties to the first in ring order); the committed side's unless the other's beats it by more
+        than commit_margin. With the front clear (d_min >= commit_clear) the side is forgotten and the
+        best overall is taken, as without commit."""
+        p = self.params
+        cap = p.range_cap
+        best = {1: (-math.inf, None), -1: (-math.inf, None)}
+        for j, r in enumerate(frees):
+            score = (r if r < cap else cap) - penalty[j]
+            side = _SIDES[j]
+            if score > best[side][0]:
+                best[side] = (score, j)
+        (sl, jl), (sr, jr) = best[1], best[-1]
+        if jl is None and jr is None:
+            return None
+        overall = 1 if sl >= sr else -1  # a tie goes left: the first in ring order
+        if d_min >= p.commit_clear:
+            self._side = 0
+            return jl if overall == 1 else jr
+        side = self._side or overall
+        if best[-side][0] > best[side][0] + p.commit_margin or best[side][1] is None:
+            side = -side
+        self._side = side
+        return best[side][1]
 
     def _path_gap(self, j: int, ranges) -> float:
         """free_on path: path_gap of front direction j (m, >= 0), from the precomputed table."""
