@@ -1,4 +1,4 @@
-"""Cost of one learned-grid update (difnav_cli/navigator/occupancy.py) on the office's own sonar rings.
+"""CPU cost of one learned-grid update (difnav_cli/navigator/occupancy.py) on the office's own sonar rings.
 
 The (pose, ranges) of every step of a few worlds/office.yaml episodes (rules/paper.yaml, default noise)
 are recorded first, then replayed into a LearnedGrid built on the office's grid, so the figure is the
@@ -40,16 +40,17 @@ def record(world, rb, seeds: int):
     return out
 
 
-def replay(grid: LearnedGrid, steps, repeats: int = 3) -> float:
-    """Best of ``repeats``: mean wall time (s) per update call over the recorded steps."""
+def replay(grid: LearnedGrid, steps, repeats: int = 5) -> float:
+    """Best of ``repeats``: mean CPU time (s) of this process per update call over the recorded steps
+    (CPU time, and the best of several, because the machine is shared: wall time swings 4x with load)."""
     best = float("inf")
     for _ in range(repeats):
         grid.reset()
         upd = grid.update
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for t, pose, ranges in steps:
             upd(pose, ranges, t)
-        best = min(best, (time.perf_counter() - t0) / len(steps))
+        best = min(best, (time.process_time() - t0) / len(steps))
     return best
 
 
@@ -64,13 +65,13 @@ def main() -> None:
     steps = record(world, rb, args.seeds)
     g = world.grid
     params = OccupancyParams(cell_size=args.cell_size, max_range=args.max_range)
-    t0 = time.perf_counter()
-    grid = LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)
-    build = time.perf_counter() - t0
     occupancy._cone_tables.cache_clear()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)
-    build_cold = time.perf_counter() - t0
+    build_cold = time.process_time() - t0
+    t0 = time.process_time()
+    grid = LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)  # the cone tables are cached per process
+    build = time.process_time() - t0
     every = replay(grid, steps)
     half = replay(LearnedGrid(g.shape, g.resolution, g.origin, replace(params, period=0.2), g.occ), steps)
     grid.reset()
@@ -78,9 +79,9 @@ def main() -> None:
         grid.update(pose, ranges, t)
     reads = []
     for _ in range(50):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         grid.blocked()
-        reads.append(time.perf_counter() - t0)
+        reads.append(time.process_time() - t0)
     print(f"bench_occupancy: worlds/office.yaml, {args.seeds} episodes, {len(steps)} rings; map "
           f"{g.shape[1]} x {g.shape[0]} cells of {g.resolution:g} m, learned cells {grid.cell:g} m "
           f"({grid._nx} x {grid._ny}), max_range {params.max_range:g} m")

@@ -99,26 +99,29 @@ def _cone_tables(cell: float, reach_m: float, half_cone: float) -> tuple[np.ndar
     gx = gx.ravel()
     gy = gy.ravel()
     n_q = int(math.ceil(reach_m / cell * _DQ)) + 2
+    q_edges = np.arange(n_q) * (cell / _DQ)
+    per_sub = []
+    for sy in range(_SUB):
+        for sx in range(_SUB):
+            # the patch's cells nearest first, once per apex position: a cone keeps this order
+            px = (gx + 0.5 - (sx + 0.5) / _SUB) * cell
+            py = (gy + 0.5 - (sy + 0.5) / _SUB) * cell
+            d = np.hypot(px, py)
+            near = d < reach_m
+            order = np.argsort(d[near], kind="stable")
+            per_sub.append((gx[near][order], gy[near][order], d[near][order], np.arctan2(py, px)[near][order]))
     dix_all, diy_all, starts, counts = [], [], [], []
     start = 0
     for b in range(_N_BINS):
         axis = _TAU * b / _N_BINS
-        for sy in range(_SUB):
-            for sx in range(_SUB):
-                ax = (sx + 0.5) / _SUB
-                ay = (sy + 0.5) / _SUB
-                px = (gx + 0.5 - ax) * cell
-                py = (gy + 0.5 - ay) * cell
-                d = np.hypot(px, py)
-                off = np.abs(np.remainder(np.arctan2(py, px) - axis + math.pi, _TAU) - math.pi)
-                keep = (off <= half_cone) & (d < reach_m)
-                order = np.argsort(d[keep], kind="stable")
-                dk = d[keep][order]
-                dix_all.append(gx[keep][order])
-                diy_all.append(gy[keep][order])
-                starts.append(start)
-                start += len(dk)
-                counts.append(np.searchsorted(dk, np.arange(n_q) * (cell / _DQ), side="left"))
+        for sdx, sdy, sd, sang in per_sub:  # sub-cell bins in (sy, sx) order
+            keep = np.abs(np.remainder(sang - axis + math.pi, _TAU) - math.pi) <= half_cone
+            dk = sd[keep]
+            dix_all.append(sdx[keep])
+            diy_all.append(sdy[keep])
+            starts.append(start)
+            start += len(dk)
+            counts.append(np.searchsorted(dk, q_edges, side="left"))
     return (np.concatenate(dix_all).astype(np.int32), np.concatenate(diy_all).astype(np.int32),
             np.array(starts, dtype=np.int64), np.array(counts, dtype=np.int64))
 
