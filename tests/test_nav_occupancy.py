@@ -317,3 +317,27 @@ def test_forget_returns_every_cell_to_the_prior_and_counts_as_a_change():
     L = g.log_odds()
     assert np.all(L[~np.isnan(L)] == 0.0) and np.isnan(L).sum() == 120 // 2  # the wall's column of cells
     assert np.array_equal(g.occupied(), prior)
+
+
+def test_version_counts_obstacles_that_went_away_within_a_second():
+    g = grid(OccupancyParams(half_life=2.0))
+    pose = Pose(0.0, 0.0, 0.0)
+    g.mark(-1.0, 2.0, 0.2, t=0.0)  # out of every cone; decays below 1.2 at 2 log2(3.5 / 1.2) = 3.09 s
+    for t in range(10):  # a box 0.85 m ahead of sonar 3, seen from t = 0 to 0.9
+        g.update(pose, ring(s3=0.85), 0.1 * t)
+    v = g.version
+    assert v == 2  # the mark, then the box at its second echo
+    # from t = 1.0 sonar 3 sees past it (4 m: clears to 3 m, marks nothing); the sweeps run at 1.0, 2.0, ...
+    for t in range(10, 20):
+        g.update(pose, ring(s3=4.0), 0.1 * t)
+    b = g.blocked()
+    assert not b[:, 40:].any() and b[:, :40].any()  # x > 0: the box is gone; the disc (x = -1 m) is left
+    assert g.version == v  # not counted before the next sweep
+    g.update(pose, ring(s3=4.0), 2.0)
+    assert g.version == v + 1
+    for t in range(21, 31):
+        g.update(pose, ring(s3=4.0), 0.1 * t)
+    assert g.version == v + 1 and g.blocked().any()  # the disc is still blocked at t = 3.0
+    for t in range(31, 41):
+        g.update(pose, ring(s3=4.0), 0.1 * t)
+    assert not g.blocked().any() and g.version == v + 2  # decayed at 3.09 s, counted at the sweep of 4.0

@@ -51,6 +51,7 @@ _N_BINS = 360  # heading bins of the cone tables (1 deg: at 3 m an arc moves by 
 _SUB = 2       # sub-cell bins per axis of the transducer's position (a cone moves by at most c/4)
 _DQ = 8        # distance steps per cell in the tables' prefix counts
 _RENORM = 256.0  # half-lives after which the stored values are rescaled (2^256 is far from overflow)
+_SWEEP = 1.0  # s of run time between the checks for obstacles that were cleared or decayed away
 
 
 @dataclass(frozen=True)
@@ -216,7 +217,10 @@ class LearnedGrid:
         self._t_upd: float | None = None
         self._inv = 1.0  # 1 / S(t): stored value = log-odds * inv
         self._new: list[np.ndarray] = []
-        #: incremented by each update or mark that made a cell a learned obstacle
+        self._t_sweep = 0.0
+        self._swept = np.zeros(self._m.shape, dtype=bool)  # the obstacles at the last sweep
+        #: incremented by each update or mark that made cells learned obstacles (at once), and when
+        #: cells stopped being obstacles (cleared or decayed; seen by a sweep once a second of run time)
         self.version = 0
 
     def forget(self) -> None:
@@ -224,6 +228,7 @@ class LearnedGrid:
         for when learned cells close the only way (a person who stood in a door)."""
         self._m = np.where(self._prior_coarse, np.nan, 0.0).ravel()
         self._new = []
+        self._swept[:] = False
         self.version += 1
 
     # -- time ------------------------------------------------------------------------------------
@@ -338,7 +343,17 @@ class LearnedGrid:
         m[foot] = fv
         if new is not None:
             self._note_new(new)
+        if self._t - self._t_sweep >= _SWEEP:
+            self._sweep()
         return True
+
+    def _sweep(self) -> None:
+        """Count a change when some cell that was an obstacle at the last sweep is one no longer."""
+        self._t_sweep = self._t
+        now = self._m > self.params.threshold * self._inv
+        if (self._swept & ~now).any():
+            self.version += 1
+        self._swept = now
 
     def _note_new(self, cells: np.ndarray) -> None:
         """Record padded flat indices that crossed the threshold, if they still do after this update."""
