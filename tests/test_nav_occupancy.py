@@ -88,20 +88,21 @@ def test_wall_two_metres_ahead_marks_the_wall_and_clears_the_way():
     assert np.all(L[np.abs(np.arctan2(Y, X)) > math.radians(28)] == 0.0)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(x=st.floats(-1.0, 1.0), y=st.floats(-1.0, 1.0), theta=st.floats(-math.pi, math.pi),
        i=st.integers(0, 15), r=st.floats(0.4, 4.5))
 def test_one_reading_against_the_cone_geometry(x, y, theta, i, r):
     # every cell clearly inside the cleared cone loses `miss`, clearly on the arc gains `hit`, clearly
     # outside both is untouched. "Clearly": away from each boundary by more than the tables' quantisation
-    # (heading bins of 1 deg, the transducer taken at a quarter-cell point: <= 0.036 m at 0.1 m cells)
+    # (heading bins of 1 deg; the transducer taken at a quarter-cell point, <= 0.036 m off at 0.1 m cells;
+    # distances counted in steps of c / 8 = 0.0125 m): 0.05 m, and the angle that 0.05 m subtends
     p = OccupancyParams(half_life=0.0, footprint=0.0)
     g = grid(p, size=(12.0, 12.0), origin=(-6.0, -6.0))  # every cone within the grid
     pose = Pose(x, y, theta)
     g.update(pose, ring(**{f"s{i}": r}), 0.0)
     L = g.log_odds()
     d, off = cone_geometry(g, pose, i)
-    eps = 0.04
+    eps = 0.05
     ang = math.radians(0.5) + np.arcsin(np.minimum(1.0, eps / np.maximum(d, eps)))
     inside = off < HALF_CONE - ang
     outside = off > HALF_CONE + ang
@@ -110,13 +111,13 @@ def test_one_reading_against_the_cone_geometry(x, y, theta, i, r):
     assert np.all(L[inside & (d < clear_to - eps)] == -p.miss)
     if r <= p.max_range:
         arc = inside & (d > r - c / 2 + eps) & (d < r + c - eps)
-        assert arc.any() or r < 1.0  # near the transducer the margins leave too thin an arc to test
-        assert np.all(L[arc] == p.hit)
+        assert np.all(L[arc] == p.hit)  # (may be empty: the band is 0.05 m wide once the margins are off)
         far = r + c + eps
     else:
         assert not (L > 0).any()  # beyond max_range: nothing marked
         far = clear_to + eps
     assert np.all(L[outside | (d > far)] == 0.0)
+    assert (L != 0).any()
 
 
 def test_no_echo_clears_nothing_and_far_echoes_clear_only_up_to_max_range():
