@@ -106,7 +106,7 @@ def accuracy(sm: SonarModel, g: OccupancyGrid, rng, n: int = 10_000) -> tuple[fl
         sm._ring.cast(ox, oy, ux, uy, t, cell)
     else:
         from difnav_cli.sim.raycast import march
-        t, cell = march(sm._field, sm._w, sm._h, sm._inv, sm._reach, ox, oy, ux, uy)
+        t, cell = march(sm._field, sm._w, sm._h, sm._reach, ox, oy, ux, uy)
     worst, hits = 0.0, 0
     for i in range(n):
         want = cast_ray_exact(g, p[i, 0], p[i, 1], p[i, 2], max_range=sm._reach * res)
@@ -120,20 +120,23 @@ def accuracy(sm: SonarModel, g: OccupancyGrid, rng, n: int = 10_000) -> tuple[fl
     return worst, hits
 
 
-def loop(world, seeds: int = 3, max_time: float | None = None) -> tuple[int, float]:
+def loop(world, seeds: int = 3, max_time: float | None = None) -> tuple[int, float, float]:
+    """Steps, steps/s of wall time and steps/s of this process's CPU time (the fairer figure on a
+    shared machine) of ``seeds`` episodes under rules/paper.yaml."""
     from difnav_cli.config.rulebase import load_rulebase
     from difnav_cli.sim.runner import Simulation
 
     rb = load_rulebase(ROOT / "rules" / "paper.yaml")
-    steps, wall = 0, 0.0
+    steps, wall, cpu = 0, 0.0, 0.0
     for seed in range(seeds):
         sim = Simulation.create(world, rb, seed=seed, keep_samples=False, max_time=max_time)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         while not sim.done:
             sim.step()
             steps += 1
         wall += time.perf_counter() - t0
-    return steps, steps / wall
+        cpu += time.process_time() - c0
+    return steps, steps / wall, steps / cpu
 
 
 def one(name: str, amr: Path) -> None:
@@ -155,42 +158,44 @@ def one(name: str, amr: Path) -> None:
     t0 = time.perf_counter()
     g.clearance_map
     t_edt = time.perf_counter() - t0
+    g.step_map
     g.normal_codes
     t_norm = time.perf_counter() - t0 - t_edt
     sm = SonarModel(g, noise, np.random.default_rng(0))
     setup = time.perf_counter() - t0
     rng = np.random.default_rng(1)
     poses = free_poses(g, 1000, rng)
-    best = math.inf
+    best = best_cpu = math.inf
     for _ in range(5):
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         sm.read_many(poses)
         best = min(best, time.perf_counter() - t1)
+        best_cpu = min(best_cpu, time.process_time() - c1)
     rays = 1000 * 16 * noise.rays
     err, hits = accuracy(sm, g, rng)
-    steps = rate = None
+    steps = rate = cpu_rate = None
     if name == "building":
         start = Pose(5.0, 10.0, 0.0)  # along the first corridor, 40 m east
         world = World("building", "generated", g, start, (45.0, 10.0), 200.0, SonarNoise(), OdometryNoise())
-        steps, rate = loop(world, seeds=2, max_time=60.0)
+        steps, rate, cpu_rate = loop(world, seeds=2, max_time=60.0)
     elif name == "office":
-        steps, rate = loop(world, seeds=3)
+        steps, rate, cpu_rate = loop(world, seeds=3)
     else:
         from dataclasses import replace
         s = world.start
         world = replace(world, goal=(s.x + 7.0, s.y + 7.0), time_limit=60.0)
-        steps, rate = loop(world, seeds=2)
+        steps, rate, cpu_rate = loop(world, seeds=2)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     h, w = g.shape
     t_setup, t_peak, t_rate = TARGETS[name]
     print(f"{name}: {w} x {h} = {w * h:,} cells ({made:.2f} s to make the grid); {describe(g, noise)}")
-    print(f"  {name} sonar setup     {setup:8.3f} s   (EDT {t_edt:.3f} s, normals {t_norm:.3f} s; "
+    print(f"  {name} sonar setup     {setup:8.3f} s   (EDT {t_edt:.3f} s, step map and normals {t_norm:.3f} s; "
           f"target <= {t_setup:g} s: {setup / t_setup:.2f} of it)")
     print(f"  {name} peak memory     {peak:8.1f} MB" + (f"  (target <= {t_peak:g}: {peak / t_peak:.2f} of it)" if t_peak else ""))
     if rate is not None:
         target = f"target >= {t_rate:g}: {rate / t_rate:.2f}x" if t_rate else "no target"
-        print(f"  {name} loop            {rate:8.0f} steps/s ({steps} steps; {target})")
-    print(f"  {name} batched read    {best * 1e3:8.1f} ms   (1000 poses x 16 x {noise.rays} rays = "
+        print(f"  {name} loop            {rate:8.0f} steps/s ({cpu_rate:.0f} per CPU-second; {steps} steps; {target})")
+    print(f"  {name} batched read    {best * 1e3:8.1f} ms   ({best_cpu * 1e3:.1f} ms CPU; 1000 poses x 16 x {noise.rays} rays = "
           f"{rays / best / 1e6:.1f} M rays/s; target <= 40 ms: {best / 0.040:.2f} of it)")
     print(f"  {name} accuracy        {err:8.2e} cells (largest error of 10,000 random rays, {hits} hits, "
           f"against cast_ray_exact; target <= 1 cell)")

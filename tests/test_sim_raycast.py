@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from difnav_cli.sim.grid import OccupancyGrid, rasterise, surface_normals
-from difnav_cli.sim.raycast import NO_NORMAL, boundary_normals, cast_ray_exact, march, normal_codes
+from difnav_cli.sim.raycast import (NO_NORMAL, OCCUPIED, boundary_normals, cast_ray_exact, march, normal_codes,
+                                    step_map)
 
 
 class Caster:
@@ -26,7 +27,7 @@ class Caster:
         g = self.g
         x, y, phi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (x, y, phi))
         res = g.resolution
-        t, _ = march(g.clearance_map.ravel(), g.shape[1], g.shape[0], 1.0 / res, self.reach / res,
+        t, _ = march(g.step_map.ravel(), g.shape[1], g.shape[0], self.reach / res,
                      (x - g.origin[0]) / res, (y - g.origin[1]) / res, np.cos(phi), np.sin(phi))
         return t * res
 
@@ -223,3 +224,21 @@ def test_normal_codes_of_walls_and_interior():
     assert codes[g.cell_of(0.0, 0.49)[1], ix] == 90  # the north face: along y
     assert codes[g.cell_of(0.49, 0.49)[1], g.cell_of(0.49, 0.49)[0]] == 45  # the corner: diagonal
     assert (codes[~g.occ] == NO_NORMAL).all()
+
+
+def test_step_map_never_reaches_an_obstacle():
+    # every cell's step, from anywhere in the cell, stops short of every occupied cell's square
+    # (brute force over all pairs on a small random grid), and is the largest whole step that does
+    # by the D - sqrt(2) bound
+    rng, g = _random_grid(6, shape=(30, 40), p=0.02)
+    q = step_map(g.clearance_map, g.resolution)
+    assert (q[g.occ] == OCCUPIED).all() and (q[~g.occ] < OCCUPIED).all()
+    oy, ox = np.nonzero(g.occ)
+    for iy, ix in zip(*np.nonzero(~g.occ)):
+        # nearest point of any occupied square to the farthest corner-reach of this cell
+        dx = np.maximum(np.abs(ox - ix) - 1.0, 0.0)  # gaps between the two squares along x, y
+        dy = np.maximum(np.abs(oy - iy) - 1.0, 0.0)
+        gap = np.sqrt(dx * dx + dy * dy).min()  # least distance from the cell's square to an obstacle's
+        d = np.sqrt((ox - ix) ** 2 + (oy - iy) ** 2).min()
+        assert q[iy, ix] <= gap + 1e-9 or q[iy, ix] == 0
+        assert q[iy, ix] == max(0, min(254, math.floor(d - math.sqrt(2) - 1e-4)))

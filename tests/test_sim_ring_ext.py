@@ -21,7 +21,7 @@ from difnav_cli.config.rulebase import load_rulebase
 from difnav_cli.geometry import Pose
 from difnav_cli.sim import grid as grid_mod, sonar_model
 from difnav_cli.sim.grid import distance_transform, rasterise
-from difnav_cli.sim.raycast import STEP_BIAS, code_normals, march
+from difnav_cli.sim.raycast import code_normals, march
 from difnav_cli.sim.runner import Simulation
 from difnav_cli.sim.sonar_model import SonarModel, SonarNoise
 from difnav_cli.sim.world import load_world
@@ -104,7 +104,7 @@ def test_compiled_march_equals_numpy_march(office):
     uy[:200] = np.rint(uy[:200])
     t, cell = np.empty(n), np.empty(n, dtype=np.int64)
     sm._ring.cast(ox, oy, ux, uy, t, cell)
-    t2, cell2 = march(g.clearance_map.ravel(), w, h, 1.0 / g.resolution, sm._reach, ox, oy, ux, uy)
+    t2, cell2 = march(g.step_map.ravel(), w, h, sm._reach, ox, oy, ux, uy)
     assert t.tobytes() == t2.tobytes() and np.array_equal(cell, cell2)
     assert np.isfinite(t).mean() > 0.3  # most rays met something: the comparison has substance
 
@@ -180,32 +180,33 @@ def test_ring_rejects_bad_buffers_and_arguments(office):
     g = office.grid
     h, w = g.shape
     k, n = 5, 16
-    field = g.clearance_map.ravel()
+    field = g.step_map.ravel()
     codes = g.normal_codes.ravel()
     ntab = code_normals()
     geom = np.zeros((4, n * k))
     geom[2] = 1.0  # every ray along +x from the robot centre
     Ring = sonar_model._Ring
-    ok = (field, codes, ntab, geom, w, h, k, n, 0.05, 105.0, 0.1, 5.0, -1.0, STEP_BIAS)
+    ok = (field, codes, ntab, geom, w, h, k, n, 0.05, 105.0, 0.1, 5.0, -1.0)
     ring = Ring(*ok)
     # a pose in the open: every ray reads the grid cast along +x from it
     x, y = (1.0 - g.origin[0]) / 0.05, (0.0 - g.origin[1]) / 0.05
-    t, _ = march(field, w, h, 20.0, 105.0, np.array([x]), np.array([y]), np.array([1.0]), np.array([0.0]))
+    t, _ = march(field, w, h, 105.0, np.array([x]), np.array([y]), np.array([1.0]), np.array([0.0]))
     expect = min(max(float(t[0]) * 0.05, 0.1), 5.0)
     assert ring.read(x, y, 1.0, 0.0, None) == [expect] * n
     assert ring.read(x, y, 1.0, 0.0, np.full(n, 1e9)) == [5.0] * n  # noise before the clip
-    bad = {
-        0: field[:-1],  # clearance map too short for the grid
-        1: codes.astype(np.int16),  # wrong item type
-        2: ntab[:, :100],
-        3: np.zeros((4, n * k - 1)),  # ray geometry too short
-    }
-    for i, arr in bad.items():
+    bad = [
+        (0, field[:-1]),  # step map too short for the grid
+        (0, g.clearance_map.ravel()),  # the float clearance map is not the step map
+        (1, codes.astype(np.int16)),  # wrong item type
+        (2, ntab[:, :100]),
+        (3, np.zeros((4, n * k - 1))),  # ray geometry too short
+    ]
+    for i, arr in bad:
         args = list(ok)
         args[i] = arr
         with pytest.raises(ValueError):
             Ring(*args)
-    for i, v in ((4, 0), (5, -3), (8, 0.0), (9, -1.0), (13, 0.0), (13, -5.0)):  # sizes, res, reach, bias
+    for i, v in ((4, 0), (5, -3), (6, 17), (8, 0.0), (9, -1.0)):  # sizes, rays x sonars > 256, res, reach
         args = list(ok)
         args[i] = v
         with pytest.raises(ValueError):

@@ -7,8 +7,8 @@
  *    in numpy loops over every horizontal offset (O(cells x width): minutes on a 4 M-cell map).
  *    The squared distances are exact integers and sqrt is correctly rounded, so the result is
  *    the numpy one bit for bit.
- * 2. Ring: the sonar rays, marched along the clearance map (the EDT in metres, negative in
- *    obstacles; see raycast.py for why a step of D - sqrt(2) cells can never pass an obstacle).
+ * 2. Ring: the sonar rays, marched along the grid's step map (one byte a cell: the EDT less sqrt(2)
+ *    cells, floored; 255 in obstacles; see raycast.py for why such a step can never pass an obstacle).
  *    A ray sphere-steps through open space and walks the cells (Amanatides-Woo) once it is within
  *    ~2.4 cells of an obstacle; its range is the closed-form crossing of the face it enters, so
  *    it is the exact grid ray cast whatever the path taken.
@@ -30,8 +30,11 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-/* A step shorter than this (cells) is taken cell by cell instead (see raycast.py: SPHERE_MIN). */
-#define SPHERE_MIN 1.0
+/* Step map value of an occupied cell (raycast.py: OCCUPIED); 0 = take the next cell, 1..254 = a safe
+ * step of that many cells. */
+#define OCCUPIED 255
+/* Rays of one ring at most (SonarNoise.rays <= 15 per cone, 16 sonars): the size of a Scratch. */
+#define MAX_RAYS 256
 /* Normal code of a cell with no surface orientation (always echoes). */
 #define NO_NORMAL 255
 
@@ -141,48 +144,97 @@ static PyObject *edt(PyObject *mod, PyObject *args) {
 /* ---------------------------------------------------------------- the ray march ----------------- */
 
 typedef struct {
-    const double *f;   /* clearance map (m), h*w, negative in obstacles */
+    const unsigned char *f; /* step map, h*w (raycast.step_map) */
     Py_ssize_t w, h;
-    double inv_res, reach;
-    double bias; /* safe step (cells) = clearance * inv_res + bias (raycast.py: STEP_BIAS) */
+    double reach;
 } Field;
 
-/* The first occupied cell met by the ray o + t u (cells; |u| = 1) within t <= reach: returns t (cells)
- * at the face it enters (0 if o is in an obstacle) and sets *cell to its flat index, or returns
- * INFINITY (no obstacle within reach, or the ray leaves the grid first) with *cell = -1.
- * raycast.march is the numpy form of this function, operation for operation. */
-static double march(const Field *F, double ox, double oy, double ux, double uy, int64_t *cell) {
+/* One ray's march in progress: the state between two steps (cells). */
+typedef struct {
+    double ox, oy, ux, uy, rx, ry, bx, by, t;
+    Py_ssize_t ix, iy, sx, sy;
+    int xfix, yfix;
+    unsigned char q; /* step map value of the current cell */
+} Ray;
+
+/* Starts the ray o + t u (cells; |u| = 1). Returns 1 when it is already decided (the origin is off
+ * the grid: *t_out = INFINITY, *cell = -1; or in an obstacle: 0 and that cell), else 0. */
+static inline int ray_start(const Field *F, Ray *r, double ox, double oy, double ux, double uy,
+                            double *t_out, int64_t *cell) {
     const Py_ssize_t w = F->w, h = F->h;
-    const double dw = (double)w, dh = (double)h, inv_res = F->inv_res, reach = F->reach, bias = F->bias;
-    const double *f = F->f;
+    *t_out = INFINITY;
     *cell = -1;
-    if (!(ox >= 0.0 && ox < dw && oy >= 0.0 && oy < dh)) return INFINITY;
+    if (!(ox >= 0.0 && ox < (double)w && oy >= 0.0 && oy < (double)h)) return 1;
     Py_ssize_t ix = (Py_ssize_t)ox, iy = (Py_ssize_t)oy;
-    double v = f[iy * w + ix];
-    if (v < 0.0) { *cell = iy * w + ix; return 0.0; }
-    const int xfix = ux == 0.0, yfix = uy == 0.0;
-    const Py_ssize_t sx = ux > 0.0 ? 1 : -1, sy = uy > 0.0 ? 1 : -1;
-    const double bx = ux > 0.0 ? 1.0 : 0.0, by = uy > 0.0 ? 1.0 : 0.0;
-    const double rx = 1.0 / ux, ry = 1.0 / uy;
-    double t = 0.0;
-    for (;;) {
-        double s = v * inv_res + bias;
-        if (s >= SPHERE_MIN) { /* open space: a step that cannot reach any obstacle */
-            t = t + s;
-            if (t > reach) return INFINITY;
-            double px = ox + t * ux, py = oy + t * uy;
-            if (!(px >= 0.0 && px < dw && py >= 0.0 && py < dh)) return INFINITY;
-            ix = (Py_ssize_t)px;
-            iy = (Py_ssize_t)py;
-        } else { /* near an obstacle: to the next cell */
-            double tx = xfix ? INFINITY : (((double)ix + bx) - ox) * rx;
-            double ty = yfix ? INFINITY : (((double)iy + by) - oy) * ry;
-            if (tx < ty) { t = tx; ix += sx; } else { t = ty; iy += sy; }
-            if (t > reach) return INFINITY;
-            if (!(ix >= 0 && ix < w && iy >= 0 && iy < h)) return INFINITY;
+    unsigned char q = F->f[iy * w + ix];
+    if (q == OCCUPIED) { *t_out = 0.0; *cell = iy * w + ix; return 1; }
+    r->ox = ox; r->oy = oy; r->ux = ux; r->uy = uy;
+    r->xfix = ux == 0.0;
+    r->yfix = uy == 0.0;
+    r->sx = ux > 0.0 ? 1 : -1;
+    r->sy = uy > 0.0 ? 1 : -1;
+    r->bx = ux > 0.0 ? 1.0 : 0.0;
+    r->by = uy > 0.0 ? 1.0 : 0.0;
+    r->rx = 1.0 / ux;
+    r->ry = 1.0 / uy;
+    r->t = 0.0;
+    r->q = q;
+    r->ix = ix;
+    r->iy = iy;
+    return 0;
+}
+
+/* One step of a started ray: returns 1 when it is decided (*t_out: t (cells) at the face of the
+ * occupied cell it enters and *cell its flat index; or INFINITY and -1 when it passes reach or
+ * leaves the grid), else 0. raycast.march is the numpy form of ray_start + ray_step, operation for
+ * operation. */
+static inline int ray_step(const Field *F, Ray *r, double *t_out, int64_t *cell) {
+    const Py_ssize_t w = F->w, h = F->h;
+    Py_ssize_t ix, iy;
+    if (r->q >= 1) { /* open space: a step that cannot reach any obstacle */
+        double t = r->t + (double)r->q;
+        if (t > F->reach) return 1;
+        double px = r->ox + t * r->ux, py = r->oy + t * r->uy;
+        if (!(px >= 0.0 && px < (double)w && py >= 0.0 && py < (double)h)) return 1;
+        r->t = t;
+        ix = (Py_ssize_t)px;
+        iy = (Py_ssize_t)py;
+    } else { /* near an obstacle: to the next cell */
+        double tx = r->xfix ? INFINITY : (((double)r->ix + r->bx) - r->ox) * r->rx;
+        double ty = r->yfix ? INFINITY : (((double)r->iy + r->by) - r->oy) * r->ry;
+        double t;
+        ix = r->ix;
+        iy = r->iy;
+        if (tx < ty) { t = tx; ix += r->sx; } else { t = ty; iy += r->sy; }
+        if (t > F->reach) return 1;
+        if (!(ix >= 0 && ix < w && iy >= 0 && iy < h)) return 1;
+        r->t = t;
+    }
+    unsigned char q = F->f[iy * w + ix];
+    if (q == OCCUPIED) { *t_out = r->t; *cell = iy * w + ix; return 1; }
+    r->q = q;
+    r->ix = ix;
+    r->iy = iy;
+    return 0;
+}
+
+/* n rays marched together, one step of each in turn: their steps are independent, so the memory
+ * reads of one ray's march overlap another's instead of waiting in a chain (1.2-2x faster than one
+ * ray after the other on the 4 M-cell building of bench_maps, the same on the office, whose maps
+ * sit in the cache anyway).
+ * rays, active: scratch of n items. Results as ray_step's. */
+static void march_many(const Field *F, Py_ssize_t n, const double *ox, const double *oy, const double *ux,
+                       const double *uy, double *t, int64_t *cell, Ray *rays, Py_ssize_t *active) {
+    Py_ssize_t na = 0;
+    for (Py_ssize_t j = 0; j < n; j++)
+        if (!ray_start(F, &rays[j], ox[j], oy[j], ux[j], uy[j], &t[j], &cell[j])) active[na++] = j;
+    while (na) {
+        Py_ssize_t k = 0;
+        for (Py_ssize_t i = 0; i < na; i++) {
+            Py_ssize_t j = active[i];
+            if (!ray_step(F, &rays[j], &t[j], &cell[j])) active[k++] = j;
         }
-        v = f[iy * w + ix];
-        if (v < 0.0) { *cell = iy * w + ix; return t; }
+        na = k;
     }
 }
 
@@ -195,7 +247,7 @@ typedef struct {
     double res, lo, hi, cos_spec; /* cos_spec < 0: no specular loss */
 } Ring;
 
-static const char *BUF_NAMES[4] = {"field", "codes", "normals", "geom"};
+static const char *BUF_NAMES[4] = {"steps", "codes", "normals", "geom"};
 
 static void Ring_dealloc(Ring *self) {
     Py_buffer *bufs[4] = {&self->field, &self->codes, &self->ntab, &self->geom};
@@ -204,42 +256,38 @@ static void Ring_dealloc(Ring *self) {
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Ring(field, codes, normals, geom, width, height, rays, n_sonars, res, reach, lo, hi, cos_spec, bias)
- * field: float64 (height * width) clearance map (m); codes: uint8 (height * width) surface-orientation
+/* Ring(steps, codes, normals, geom, width, height, rays, n_sonars, res, reach, lo, hi, cos_spec)
+ * steps: uint8 (height * width) step map (raycast.step_map); codes: uint8 (height * width) surface-orientation
  * code per cell (NO_NORMAL: none); normals: float64 (2, 256) the unit normal of each code;
  * geom: float64 (4, n_sonars * rays): per ray its mount position (cells, robot frame: x row, y row)
  * and its direction (robot frame: cos row, sin row); res: cell size (m); reach: how far rays are
  * followed (cells); lo, hi: range limits (m); cos_spec: a ray meeting a surface with |n.u| below
- * this gets no echo (negative: never); bias: raycast.STEP_BIAS (in [-2, 0]). */
+ * this gets no echo (negative: never). */
 static int Ring_init(Ring *self, PyObject *args, PyObject *kwds) {
     PyObject *o[4];
     Py_ssize_t w, h, k, ns;
-    double res, reach, lo, hi, cs, bias;
-    if (!PyArg_ParseTuple(args, "OOOOnnnndddddd", &o[0], &o[1], &o[2], &o[3], &w, &h, &k, &ns, &res, &reach,
-                          &lo, &hi, &cs, &bias))
+    double res, reach, lo, hi, cs;
+    if (!PyArg_ParseTuple(args, "OOOOnnnnddddd", &o[0], &o[1], &o[2], &o[3], &w, &h, &k, &ns, &res, &reach,
+                          &lo, &hi, &cs))
         return -1;
-    /* bias <= -sqrt(2) + 1/2 keeps every step short of the nearest obstacle; >= -2 keeps it moving */
-    if (w <= 0 || h <= 0 || k <= 0 || ns <= 0 || !(res > 0.0) || !(reach >= 0.0) ||
-        !(bias <= 0.5 - 1.4142135623730951 && bias >= -2.0)) {
-        PyErr_SetString(PyExc_ValueError, "width, height, rays, n_sonars and res must be positive, reach >= 0, "
-                                          "bias in [-2, 1/2 - sqrt(2)]");
+    if (w <= 0 || h <= 0 || k <= 0 || ns <= 0 || k * ns > MAX_RAYS || !(res > 0.0) || !(reach >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "width, height, rays, n_sonars and res must be positive "
+                                          "(rays x n_sonars <= 256), reach >= 0");
         return -1;
     }
     Py_buffer *bufs[4] = {&self->field, &self->codes, &self->ntab, &self->geom};
-    char fmts[4] = {'d', 'B', 'd', 'd'};
-    Py_ssize_t sizes[4] = {8, 1, 8, 8};
+    char fmts[4] = {'B', 'B', 'd', 'd'};
+    Py_ssize_t sizes[4] = {1, 1, 8, 8};
     Py_ssize_t counts[4] = {w * h, w * h, 2 * 256, 4 * k * ns};
     for (int i = 0; i < 4; i++) {
         if (self->have[i]) { PyBuffer_Release(bufs[i]); self->have[i] = 0; }
         if (get_buf(o[i], bufs[i], BUF_NAMES[i], fmts[i], sizes[i], counts[i], 0) < 0) return -1;
         self->have[i] = 1;
     }
-    self->F.f = (const double *)self->field.buf;
+    self->F.f = (const unsigned char *)self->field.buf;
     self->F.w = w;
     self->F.h = h;
-    self->F.inv_res = 1.0 / res;
     self->F.reach = reach;
-    self->F.bias = bias;
     self->rays = k;
     self->n_sonars = ns;
     self->res = res;
@@ -249,28 +297,41 @@ static int Ring_init(Ring *self, PyObject *args, PyObject *kwds) {
     return 0;
 }
 
-/* One sonar's reading before noise: the least range (m) over its rays, INFINITY if none echoes. */
-static inline double cone(const Ring *self, Py_ssize_t i, double px, double py, double ct, double st) {
+typedef struct {
+    double ox[MAX_RAYS], oy[MAX_RAYS], ux[MAX_RAYS], uy[MAX_RAYS], t[MAX_RAYS];
+    int64_t cell[MAX_RAYS];
+    Ray rays[MAX_RAYS];
+    Py_ssize_t active[MAX_RAYS];
+} Scratch;
+
+/* The ring's readings before noise at one pose: per sonar the least range (m) over its rays,
+ * INFINITY if none echoes. px, py: the robot centre (cells); ct, st: cos and sin of its heading. */
+static void ring(const Ring *self, Scratch *S, double px, double py, double ct, double st, double *best) {
     const Py_ssize_t k = self->rays, m = k * self->n_sonars;
     const double *mx = (const double *)self->geom.buf, *my = mx + m, *dx = my + m, *dy = dx + m;
     const unsigned char *codes = (const unsigned char *)self->codes.buf;
     const double *nx = (const double *)self->ntab.buf, *ny = nx + 256;
     const double cs = self->cos_spec, res = self->res;
-    double best = INFINITY;
-    for (Py_ssize_t j = i * k; j < i * k + k; j++) {
-        double ox = px + (ct * mx[j] - st * my[j]);
-        double oy = py + (st * mx[j] + ct * my[j]);
-        double ux = ct * dx[j] - st * dy[j];
-        double uy = st * dx[j] + ct * dy[j];
-        int64_t c;
-        double t = march(&self->F, ox, oy, ux, uy, &c) * res;
-        if (c >= 0 && cs >= 0.0 && t > 0.0) {
-            unsigned char q = codes[c];
-            if (q != NO_NORMAL && fabs(nx[q] * ux + ny[q] * uy) < cs) continue; /* reflected away */
-        }
-        if (t < best) best = t;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        S->ox[j] = px + (ct * mx[j] - st * my[j]);
+        S->oy[j] = py + (st * mx[j] + ct * my[j]);
+        S->ux[j] = ct * dx[j] - st * dy[j];
+        S->uy[j] = st * dx[j] + ct * dy[j];
     }
-    return best;
+    march_many(&self->F, m, S->ox, S->oy, S->ux, S->uy, S->t, S->cell, S->rays, S->active);
+    for (Py_ssize_t i = 0; i < self->n_sonars; i++) {
+        double b = INFINITY;
+        for (Py_ssize_t j = i * k; j < i * k + k; j++) {
+            double t = S->t[j] * res;
+            int64_t c = S->cell[j];
+            if (c >= 0 && cs >= 0.0 && t > 0.0) {
+                unsigned char q = codes[c];
+                if (q != NO_NORMAL && fabs(nx[q] * S->ux[j] + ny[q] * S->uy[j]) < cs) continue; /* reflected away */
+            }
+            if (t < b) b = t;
+        }
+        best[i] = b;
+    }
 }
 
 static inline double finish(const Ring *self, double r, const double *noise, Py_ssize_t i) {
@@ -305,10 +366,13 @@ static PyObject *Ring_read(Ring *self, PyObject *const *args, Py_ssize_t nargs) 
         noise = (const double *)nv.buf;
         have_noise = 1;
     }
+    Scratch S;
+    double best[MAX_RAYS];
+    ring(self, &S, px, py, ct, st, best);
     PyObject *out = PyList_New(ns);
     if (out == NULL) goto done;
     for (Py_ssize_t i = 0; i < ns; i++) {
-        PyObject *f = PyFloat_FromDouble(finish(self, cone(self, i, px, py, ct, st), noise, i));
+        PyObject *f = PyFloat_FromDouble(finish(self, best[i], noise, i));
         if (f == NULL) { Py_CLEAR(out); goto done; }
         PyList_SET_ITEM(out, i, f);
     }
@@ -340,11 +404,16 @@ static PyObject *Ring_read_many(Ring *self, PyObject *const *args, Py_ssize_t na
         const double *px = b[0].buf, *py = b[1].buf, *ct = b[2].buf, *st = b[3].buf;
         const double *noise = have[4] ? (const double *)b[4].buf : NULL;
         double *out = b[5].buf;
+        Scratch *S = (Scratch *)malloc(sizeof(Scratch));
+        if (S == NULL) { PyErr_NoMemory(); goto done; }
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t p = 0; p < n; p++)
-            for (Py_ssize_t i = 0; i < ns; i++)
-                out[p * ns + i] = finish(self, cone(self, i, px[p], py[p], ct[p], st[p]), noise ? noise + p * ns : NULL, i);
+        for (Py_ssize_t p = 0; p < n; p++) {
+            double *o = out + p * ns;
+            ring(self, S, px[p], py[p], ct[p], st[p], o);
+            for (Py_ssize_t i = 0; i < ns; i++) o[i] = finish(self, o[i], noise ? noise + p * ns : NULL, i);
+        }
         Py_END_ALLOW_THREADS
+        free(S);
     }
     Py_INCREF(Py_None);
     ret = Py_None;
@@ -376,9 +445,15 @@ static PyObject *Ring_cast(Ring *self, PyObject *const *args, Py_ssize_t nargs) 
         const double *ox = b[0].buf, *oy = b[1].buf, *ux = b[2].buf, *uy = b[3].buf;
         double *t = b[4].buf;
         int64_t *cell = b[5].buf;
+        Scratch *S = (Scratch *)malloc(sizeof(Scratch));
+        if (S == NULL) { PyErr_NoMemory(); goto done; }
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t p = 0; p < n; p++) t[p] = march(&self->F, ox[p], oy[p], ux[p], uy[p], &cell[p]);
+        for (Py_ssize_t p = 0; p < n; p += MAX_RAYS) { /* MAX_RAYS at a time: bounded scratch */
+            Py_ssize_t c = n - p < MAX_RAYS ? n - p : MAX_RAYS;
+            march_many(&self->F, c, ox + p, oy + p, ux + p, uy + p, t + p, cell + p, S->rays, S->active);
+        }
         Py_END_ALLOW_THREADS
+        free(S);
     }
     Py_INCREF(Py_None);
     ret = Py_None;

@@ -131,6 +131,7 @@ class OccupancyGrid:
         self.occ.setflags(write=False)
         self._clear: np.ndarray | None = None
         self._codes: np.ndarray | None = None
+        self._steps: np.ndarray | None = None
         self._cache: dict = {}  # per-grid caches of derived grids (world.py), keyed by their parameters
 
     # -- geometry ------------------------------------------------------------------------------
@@ -210,6 +211,16 @@ class OccupancyGrid:
         v = ((item(iy0, ix0) * (1 - tx) + item(iy0, ix1) * tx) * (1 - ty)
              + (item(iy1, ix0) * (1 - tx) + item(iy1, ix1) * tx) * ty)
         return max(v, 0.0)
+
+    @property
+    def step_map(self) -> np.ndarray:
+        """The clearance map as safe ray-march steps, one byte a cell (``raycast.step_map``)."""
+        if self._steps is None:
+            from difnav_cli.sim.raycast import step_map
+
+            self._steps = step_map(self.clearance_map, self.resolution)
+            self._steps.setflags(write=False)
+        return self._steps
 
     @property
     def normal_codes(self) -> np.ndarray:

@@ -4,13 +4,15 @@ The grid's clearance map holds, per cell, the distance D (cells, centre to centr
 occupied cell, as ``D res - res/2`` (m; negative in obstacles). From any point p of a free cell c no
 obstacle is nearer than ``D - |p - c| - sqrt(2)/2 >= D - sqrt(2)`` cells (an occupied cell's square
 reaches sqrt(2)/2 from its centre), so a ray may jump that far without passing one: in open space a
-ray crosses metres in a few steps. Within ~2.4 cells of an obstacle (a step below ``SPHERE_MIN``)
-it walks the cells one by one (Amanatides-Woo) until it enters an occupied cell, leaves the grid,
-or passes ``reach``. The range is the closed-form crossing of the face it enters, computed from
-the ray's origin, so it is the exact grid ray cast (``cast_ray_exact``) at any heading whatever
-path the march took; nothing depends on direction bins or a precomputed table. Memory: the
-clearance map the collision check uses anyway, plus one byte a cell of surface orientation
-(``normal_codes``) for specular reflection.
+ray crosses metres in a few steps. The march reads that step, floored to whole cells, from a
+one-byte ``step_map`` (4 MB for 4 M cells, so that a building's map stays in the cache where the
+float clearance map would not). Where it is 0 (within ~2.4 cells of an obstacle) the ray walks the
+cells one by one (Amanatides-Woo) until it enters an occupied cell, leaves the grid, or passes
+``reach``. The range is the closed-form crossing of the face it enters, computed from the ray's
+origin, so it is the exact grid ray cast (``cast_ray_exact``) at any heading whatever path the
+march took; nothing depends on direction bins or a precomputed table. Memory: two bytes a cell
+(the step map and the surface orientation for specular reflection, ``normal_codes``) besides the
+clearance map the collision check keeps anyway.
 
 ``march`` is the numpy form of the C loop in ``_ring.c`` (``march()``), operation for operation, so
 both give the same bits (tests/test_sim_ring_ext.py); it is the reference, and the path used where
@@ -23,24 +25,37 @@ import math
 
 import numpy as np
 
-#: A safe step shorter than this (cells) is taken cell by cell instead.
-SPHERE_MIN = 1.0
+#: step_map value of an occupied cell; 0 means "take the next cell", 1..254 a safe step of that many cells.
+OCCUPIED = 255
 #: Safety margin (cells) of every open-space step: covers rounding in the clearance map and in the
 #: ray's position (both ~1e-13 cells).
 MARCH_MARGIN = 1e-4
 #: Safe step (cells) = clearance / res + STEP_BIAS = D - sqrt(2) - MARCH_MARGIN.
 STEP_BIAS = 0.5 - math.sqrt(2.0) - MARCH_MARGIN
+
+
+def step_map(clearance: np.ndarray, resolution: float) -> np.ndarray:
+    """One byte a cell: the safe step floor(D - sqrt(2) - MARCH_MARGIN) in cells (0 to 254), OCCUPIED
+    in obstacles. clearance: the grid's clearance map (m, negative in obstacles); same shape out."""
+    q = clearance * (1.0 / resolution)
+    q += STEP_BIAS
+    np.floor(q, out=q)
+    np.clip(q, 0.0, OCCUPIED - 1, out=q)
+    out = q.astype(np.uint8)
+    del q
+    out[clearance < 0.0] = OCCUPIED
+    return out
 #: normal_codes value of a cell without a surface orientation (an isolated cell): it always echoes.
 NO_NORMAL = 255
 #: Surface orientations are stored to this many steps over 180 degrees (1 degree each).
 N_ORIENT = 180
 
 
-def march(field: np.ndarray, width: int, height: int, inv_res: float, reach: float,
+def march(steps: np.ndarray, width: int, height: int, reach: float,
           ox: np.ndarray, oy: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First occupied cell met by each ray o + t u (cells from the grid origin, |u| = 1, t <= reach).
 
-    field: the clearance map (m) flattened, ``height * width``; inv_res: 1 / cell size (1/m).
+    steps: the grid's ``step_map`` flattened, ``height * width``.
     Returns (t, cell): t (cells) to the face the ray enters (0 where o is in an obstacle; inf where
     no obstacle is met within ``reach`` or the ray leaves the grid first) and the flat index of that
     cell (-1: none).
@@ -54,8 +69,8 @@ def march(field: np.ndarray, width: int, height: int, inv_res: float, reach: flo
     ix = ox[idx].astype(np.intp)
     iy = oy[idx].astype(np.intp)
     cell = iy * width + ix
-    v = field[cell]
-    inside = v < 0.0
+    v = steps[cell]
+    inside = v == OCCUPIED
     t_out[idx[inside]] = 0.0
     c_out[idx[inside]] = cell[inside]
     keep = ~inside
@@ -71,8 +86,8 @@ def march(field: np.ndarray, width: int, height: int, inv_res: float, reach: flo
         ry = 1.0 / Uy
     t = np.zeros(idx.size)
     while idx.size:
-        s = v * inv_res + STEP_BIAS
-        sph = s >= SPHERE_MIN
+        sph = v >= 1
+        s = v.astype(np.float64)
         gone = np.zeros(idx.size, dtype=bool)  # no hit: beyond reach or off the grid
         # open space: a step that cannot reach any obstacle
         a = np.flatnonzero(sph)
@@ -102,8 +117,8 @@ def march(field: np.ndarray, width: int, height: int, inv_res: float, reach: flo
         iy[b] = jy[ok]
         live = np.flatnonzero(~gone)
         cell = iy[live] * width + ix[live]
-        v_live = field[cell]
-        hit = v_live < 0.0
+        v_live = steps[cell]
+        hit = v_live == OCCUPIED
         h = live[hit]
         t_out[idx[h]] = t[h]
         c_out[idx[h]] = cell[hit]

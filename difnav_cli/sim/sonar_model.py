@@ -9,7 +9,7 @@ from the numpy Generator passed in.
 
 Rays are marched along the grid's distance field (``raycast``): each ray's range is the exact grid
 ray cast at its true heading (no direction bins, no table), so memory is the clearance map the
-collision check keeps anyway plus one byte a cell, and setup is the distance transform (O(cells)).
+collision check keeps anyway plus two bytes a cell, and setup is the distance transform (O(cells)).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ except ImportError:  # numpy < 2
 from difnav_cli.geometry import Pose
 from difnav_cli.params import SonarParams
 from difnav_cli.sensing.sonar import SONAR_POSES
-from difnav_cli.sim.raycast import MARCH_MARGIN, N_ORIENT, NO_NORMAL, STEP_BIAS, code_normals, march
+from difnav_cli.sim.raycast import MARCH_MARGIN, N_ORIENT, NO_NORMAL, code_normals, march
 
 try:  # the ray march compiled (setup.py builds it when a C compiler is there; the same readings)
     from difnav_cli.sim._ring import Ring as _Ring
@@ -81,8 +81,8 @@ class SonarModel:
     """Reads the 16 sonars at a pose. ``ideal=True``: no noise, no dropouts, no specular loss.
 
     grid: OccupancyGrid; noise: SonarNoise; rng: numpy Generator (seeded by the caller);
-    sonar: SonarParams (range limits). Setup is the grid's clearance map and surface orientations
-    (both kept on the grid, so later models of the same grid cost nothing).
+    sonar: SonarParams (range limits). Setup is the grid's clearance map, step map and surface
+    orientations (kept on the grid, so later models of the same grid cost nothing).
     compiled: march in C (``_ring.c``) where it was built; False, or no extension, runs the numpy
     path (``raycast.march``), which gives the same readings bit for bit, much more slowly.
 
@@ -113,7 +113,7 @@ class SonarModel:
         self._dx = np.array([math.cos(SONAR_POSES[i][2] + off) for i in range(n) for off in offsets])
         self._dy = np.array([math.sin(SONAR_POSES[i][2] + off) for i in range(n) for off in offsets])
         self._starts = np.arange(0, n * k, k)
-        self._field = grid.clearance_map.ravel()
+        self._field = grid.step_map.ravel()
         self._codes = grid.normal_codes.ravel()
         self._ntab = code_normals()
         h, w = grid.occ.shape
@@ -131,7 +131,7 @@ class SonarModel:
         if compiled and _Ring is not None:
             geom = np.ascontiguousarray(np.stack([self._mx, self._my, self._dx, self._dy]))
             self._ring = _Ring(self._field, self._codes, self._ntab, geom, w, h, k, n, res, self._reach,
-                               self._lo, self._hi, self._cos_spec, STEP_BIAS)
+                               self._lo, self._hi, self._cos_spec)
 
     @property
     def compiled(self) -> bool:
@@ -172,7 +172,7 @@ class SonarModel:
         uy = st * self._dx + ct * self._dy
         shape = ox.shape
         ux, uy = np.broadcast_to(ux, shape), np.broadcast_to(uy, shape)
-        t, cell = march(self._field, self._w, self._h, self._inv, self._reach, ox, oy, ux, uy)
+        t, cell = march(self._field, self._w, self._h, self._reach, ox, oy, ux, uy)
         t = t * self._res
         if self._cos_spec >= 0.0:
             hit = np.flatnonzero((cell >= 0) & (t > 0.0))
