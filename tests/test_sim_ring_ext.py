@@ -42,6 +42,19 @@ def test_extension_is_built_where_a_compiler_exists():
     assert sonar_model._Ring is not None, "difnav_cli/sim/_ring.c was not built: run `pip install -e .` again"
 
 
+def test_the_built_extension_is_not_older_than_its_source():
+    # setup.py's build is optional: a failed rebuild after an edit of _ring.c leaves the old module
+    # in place, and the tests would run against it. An in-place build older than the source is stale.
+    if sonar_model._Ring is None:
+        pytest.skip("C extension not built")
+    import difnav_cli.sim._ring as ring
+
+    built, src = Path(ring.__file__), ROOT / "difnav_cli" / "sim" / "_ring.c"
+    if not src.exists() or built.parent != src.parent:
+        pytest.skip("not an in-place build of this source tree")
+    assert built.stat().st_mtime >= src.stat().st_mtime, "_ring.c changed since it was built: run `pip install -e .`"
+
+
 needs_ext = pytest.mark.skipif(sonar_model._Ring is None, reason="C extension not built (no compiler)")
 
 
