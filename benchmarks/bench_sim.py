@@ -27,9 +27,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--world", default=str(ROOT / "worlds" / "office.yaml"))
+    ap.add_argument("--rules", default=str(ROOT / "rules" / "paper.yaml"),
+                    help="rules/navigate.yaml measures the loop with the navigator (target >= 5,000 steps/s)")
     args = ap.parse_args()
     world = load_world(args.world)
-    rb = load_rulebase(ROOT / "rules" / "paper.yaml")
+    rb = load_rulebase(args.rules)
     t_build = time.perf_counter()
     Simulation.create(world, rb, seed=0, keep_samples=False)  # the grid's EDT and surface orientations
     t_build = time.perf_counter() - t_build

@@ -162,7 +162,7 @@ fusion:
 # base is the paper's purely reactive architecture. Every key is optional: a missing key takes the default
 # shown. The controllers steer to the sub-goal instead of the goal; nothing else of the cycle changes.
 navigator:
-  planner: astar          # route planner by its registered name (astar, dijkstra)
+  planner: dijkstra          # route planner by its registered name (astar, dijkstra)
   lookahead: 1.2          # m, > 0, <= 10: the sub-goal is the route point this far ahead of the robot's
                           #   projection on the route (pulled back until it is in line of sight)
   replan_period: 1.0      # s, > 0: replan at least this often
@@ -194,7 +194,7 @@ navigator:
                             #   'clear' (the sonar that saw past it wins: keeps doorways open) or 'hit'
     footprint: 0.2          # m, >= 0: cells whose centre lies this close to the robot's centre are never
                             #   obstacles
-    period: 0.0             # s, >= 0: updates closer than this to the last one are skipped (0.2 = every other
+    period: 0.2             # s, >= 0: updates closer than this to the last one are skipped (0.2 = every other
                             #   cycle)
   recovery:
     window: 5.0             # s, > 0: no progress for this long starts a recovery

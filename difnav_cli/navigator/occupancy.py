@@ -171,6 +171,15 @@ class LearnedGrid:
             coarse = np.zeros((cny * k, cnx * k), dtype=bool)
             coarse[:ny, :nx] = prior
             coarse = coarse.reshape(cny, k, cnx, k).any(axis=(1, 3))
+            # and so is every learned cell touching one: an echo a little short of a wall (range noise)
+            # lands in the cell in front of it; learning it only thickens the wall by a cell, and each
+            # such cell changed the cost map (26 times in one office run, each a full replan)
+            grown = coarse.copy()
+            grown[1:, :] |= coarse[:-1, :]
+            grown[:-1, :] |= coarse[1:, :]
+            grown[:, 1:] |= grown[:, :-1].copy()
+            grown[:, :-1] |= grown[:, 1:].copy()
+            coarse = grown
             self.prior = prior.copy()
         else:
             coarse = np.zeros((cny, cnx), dtype=bool)
@@ -303,11 +312,7 @@ class LearnedGrid:
                 n0 = cnt[q0 if q0 > 0 else 0]
                 n2 = cnt[q2 if q2 < nq else nq]
                 if n2 > n0:
-                    arc = flat[s + n0:s + n2] + base
-                    # an echo whose arc holds a map wall is the wall's: marking the rest of the arc
-                    # would put phantom obstacles inside every corridor seen at a slant
-                    if not (explained and np.isnan(m[arc]).any()):
-                        hits.append(arc)
+                    hits.append(flat[s + n0:s + n2] + base)
         m = self._m
         lim = p.clamp * inv
         new = None
@@ -316,6 +321,13 @@ class LearnedGrid:
             cv = m[clear]
             cv -= p.miss * inv
             np.maximum(cv, -lim, out=cv)
+        if hits and explained:
+            # an echo whose arc holds a map wall is the wall's: marking the rest of the arc would put
+            # phantom obstacles inside every corridor seen at a slant (the corridor world's route was
+            # cut 2.5 m ahead). One gather for every arc: per-arc calls cost 16 numpy calls a ring.
+            sizes = [len(a) for a in hits]
+            walls = np.add.reduceat(np.isnan(m[np.concatenate(hits)]), np.cumsum([0] + sizes[:-1]))
+            hits = [a for a, w in zip(hits, walls) if not w]
         if hits:
             hit = np.concatenate(hits)
             old = m[hit]
