@@ -5,7 +5,9 @@ processes (`python -c 'while True: pass'`, killed at the end), connects a plain-
 handshakes, opens, enables the motors, drives at VEL 200 / RVEL 10 and sends PULSE every 0.3 s,
 and timestamps every SIP it reads (time.monotonic) for --seconds. Printed, in ms: the interval's
 p50, p95, min, max, and the count of intervals over 150 ms, as the client read them (what ARIA sees:
-the client's own wake-up delays included) and as the emulator wrote them (its summary line).
+the client's own wake-up delays included) and as the emulator wrote them (its summary line), and,
+for scale, those of a bare Python loop sleeping to the same deadlines at the same time (the floor the
+scheduler sets for any normal-priority process then: the load of other users counts too).
 
 Target (issue 14): p95 <= 110 ms with two busy processes on the machine.
 
@@ -31,6 +33,21 @@ from difnav_cli.robot import p2os  # noqa: E402
 def pct(xs: list[float], q: float) -> float:
     s = sorted(xs)
     return s[min(len(s) - 1, int(round(q * (len(s) - 1))))]
+
+
+#: A bare Python loop sleeping (select) to the same 100 ms deadlines: the floor the OS scheduler sets
+#: for any normal-priority process on the machine at that moment; prints its send-time intervals (ms).
+FLOOR = """
+import select, sys, time
+T, n = 0.1, int(float(sys.argv[1]) / 0.1)
+t0 = time.monotonic(); out = []
+for k in range(1, n + 1):
+    d = t0 + k * T - time.monotonic()
+    if d > 0:
+        select.select([], [], [], d)
+    out.append(time.monotonic())
+print(" ".join(f"{1000 * (b - a):.3f}" for a, b in zip(out, out[1:])))
+"""
 
 
 def start_emulator(world: str | None) -> tuple[subprocess.Popen, str, int]:
@@ -93,9 +110,11 @@ def main() -> None:
     args = ap.parse_args()
     proc, host, port = start_emulator(args.world)
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.burners)]
+    floor = subprocess.Popen([sys.executable, "-c", FLOOR, str(args.seconds)], stdout=subprocess.PIPE, text=True)
     try:
         time.sleep(0.5)
         arrivals = measure(host, port, args.seconds)
+        floor_iv = [float(x) for x in floor.communicate(timeout=args.seconds + 10)[0].split()][2:]
     finally:
         for b in burners:
             b.kill()
@@ -111,6 +130,8 @@ def main() -> None:
     for line in tail.splitlines():
         if "SIP interval" in line:
             print(f"  as sent (the emulator's own clock): {line.split('SIP interval', 1)[1].strip()}")
+    print(f"  OS floor (a bare sleeping loop, same deadlines, same time): p50 {pct(floor_iv, 0.5):.1f} ms  "
+          f"p95 {pct(floor_iv, 0.95):.1f} ms  min {min(floor_iv):.1f} ms  max {max(floor_iv):.1f} ms")
 
 
 if __name__ == "__main__":
