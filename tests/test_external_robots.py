@@ -3,8 +3,11 @@
 - DIFNAV_AMRISIM=/path/to/AMRISim: `difnav run` drives AMRISim (headless) across the 6 x 4 m room
   `tests/data/maps/box_room.map` to a goal 3 m ahead, and the acceptance script of issue 14 (MOVE 300,
   HEAD 0, DHEAD -90, ROTATE 20 for 3 s) gives the same motions there as against `difnav emulate`.
-- DIFNAV_ARIA_EXAMPLES=/path/to/AriaCoda/examples (built): ARIA's simpleConnect and simpleMotionCommands
-  run against `difnav emulate` to a clean exit, and the emulator meets no command it does not know.
+- DIFNAV_ARIA=/path/to/AriaCoda (built: include/, lib/libAria.so, params/): ARIA's own motion API
+  (tests/data/aria/ariaMotion.cpp, compiled here: move(300), setHeading(0), setDeltaHeading(-90),
+  setRotVel(20) for 3 s, each awaited with isMoveDone()/isHeadingDone()) moves `difnav emulate` as the
+  firmware would; its examples simpleConnect and simpleMotionCommands, where built, run to a clean exit;
+  and the emulator meets no command it does not know.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from test_emulate_acceptance import start, stop
 
 DATA = Path(__file__).parent / "data"
 AMRISIM = os.environ.get("DIFNAV_AMRISIM")
-ARIA_EXAMPLES = os.environ.get("DIFNAV_ARIA_EXAMPLES")
+ARIA = os.environ.get("DIFNAV_ARIA")
 
 
 def free_port() -> int:
@@ -91,22 +94,49 @@ def test_the_acceptance_script_moves_amrisim_as_it_moves_the_emulator():
         ours.rotate_3s.th - ours.after_dhead.th, abs=2.0)
 
 
+def aria_env() -> dict:
+    return {**os.environ, "ARIA": ARIA, "LD_LIBRARY_PATH": str(Path(ARIA) / "lib")}
+
+
 def aria_example(name: str) -> Path:
-    path = Path(ARIA_EXAMPLES or "") / name
+    path = Path(ARIA) / "examples" / name
     if not path.is_file():
         pytest.skip(f"{path} not built")
     return path
 
 
-@pytest.mark.skipif(not ARIA_EXAMPLES, reason="set DIFNAV_ARIA_EXAMPLES to ARIA's built examples folder")
+@pytest.mark.skipif(not ARIA, reason="set DIFNAV_ARIA to a built ARIA (AriaCoda) folder")
+def test_arias_motion_api_moves_the_emulator_as_the_firmware_would(tmp_path):
+    exe = tmp_path / "ariaMotion"
+    subprocess.run(["g++", "-std=c++14", "-I", str(Path(ARIA) / "include"), str(DATA / "aria" / "ariaMotion.cpp"),
+                    "-L", str(Path(ARIA) / "lib"), "-lAria", "-lpthread", "-ldl", "-lrt", "-o", str(exe)],
+                   check=True, timeout=300)
+    log = tmp_path / "commands.log"
+    proc, host, port = start("--log-commands", str(log))
+    try:
+        res = subprocess.run([str(exe), "-remoteHost", host, "-remoteRobotTcpPort", str(port)],
+                             capture_output=True, text=True, timeout=90, env=aria_env())
+    finally:
+        stop(proc)
+    assert res.returncode == 0, res.stdout + res.stderr
+    poses = {w[1]: tuple(map(float, w[2:5])) for w in (ln.split() for ln in res.stdout.splitlines())
+             if w and w[0] == "POSE"}
+    assert poses["move"] == pytest.approx((300, 0, 0), abs=10) and abs(poses["move"][2]) <= 1
+    assert poses["head"] == pytest.approx(poses["move"], abs=1)
+    assert poses["dhead"][2] == pytest.approx(-90, abs=1)
+    # 3 s of setRotVel(20) timed by ARIA's own clock: 60 deg give or take a period or two at 20 deg/s.
+    assert -35 <= poses["rotate"][2] <= -25
+    assert "unknown command" not in log.read_text(), log.read_text()
+
+
+@pytest.mark.skipif(not ARIA, reason="set DIFNAV_ARIA to a built ARIA (AriaCoda) folder")
 @pytest.mark.parametrize("example,limit", [("simpleConnect", 30), ("simpleMotionCommands", 60)])
 def test_aria_examples_drive_the_emulator(tmp_path, example, limit):
     log = tmp_path / "commands.log"
     proc, host, port = start("--log-commands", str(log))
     try:
         res = subprocess.run([str(aria_example(example)), "-remoteHost", host, "-remoteRobotTcpPort", str(port)],
-                             capture_output=True, text=True, timeout=limit,
-                             env={**os.environ, "ARIA": str(Path(ARIA_EXAMPLES).parent)})
+                             capture_output=True, text=True, timeout=limit, env=aria_env())
     finally:
         stop(proc)
     assert res.returncode == 0, res.stdout + res.stderr

@@ -39,20 +39,20 @@ N_SONARS = 16
 #: Commands a Pioneer 2-DX accepts that have nothing to act on here, with why: acknowledged (logged
 #: once as an event), never mistaken for unknown ones. ARIA sends several of these by default.
 NO_OPS: dict[int, str] = {
-    p2os.POLLING: "sonar polling sequence: every sonar is read each SIP",
+    p2os.POLLING: "every sonar is read each SIP, in order",
     p2os.SAY: "no beeper",
-    17: "JOYINFO: no joystick",
-    p2os.ENCODER: "ENCODER packets are not emulated",
-    20: "SETRVDIR: per-direction rotation limits are not emulated",
-    30: "DIGOUT: no digital outputs",
-    40: "IOREQUEST: IO packets are not emulated",
-    44: "BUMPSTALL: no bumpers",
-    p2os.HOSTBAUD: "HOSTBAUD: the line rate is the transport's",
-    58: "GYRO: no gyro",
-    62: "BATTERYINFO: battery packets are not emulated (the SIP carries 12.5 V)",
-    92: "SOUNDTOG: no sound hardware",
-    p2os.SIM_SET_POSE: "SIM_SET_POSE: moving the simulated robot is not emulated",
-    p2os.SIM_RESET: "SIM_RESET: not emulated",
+    17: "no joystick",
+    p2os.ENCODER: "encoder packets are not emulated",
+    20: "per-direction rotation limits are not emulated",
+    30: "no digital outputs",
+    40: "IO packets are not emulated",
+    44: "no bumpers",
+    p2os.HOSTBAUD: "the line rate is the transport's",
+    58: "no gyro",
+    62: "battery packets are not emulated (the SIP carries 12.5 V)",
+    92: "no sound hardware",
+    p2os.SIM_SET_POSE: "moving the simulated robot is not emulated",
+    p2os.SIM_RESET: "not emulated",
 }
 
 #: Most SIP periods of motion made up at once after the emulator was held up (a stopped process).
@@ -244,7 +244,7 @@ class EmulatorCore:
             self.log_file.flush()
 
     def _log(self, now: float, cmd: int, arg) -> None:
-        name = p2os.COMMAND_NAMES.get(cmd) or _EXTRA_NAMES.get(cmd, f"CMD{cmd}")
+        name = self._name(cmd)
         if not self.is_open and cmd in (0, 1, 2) and self.sync_state < 3:
             name = f"SYNC{cmd}"
         self.commands.append(CommandRecord(now, cmd, name, arg))
@@ -328,7 +328,7 @@ class EmulatorCore:
         elif cmd == p2os.CONFIG:
             return p2os.encode_config(self.config())
         elif cmd in NO_OPS:
-            self._note_once(now, cmd, f"acknowledged {NO_OPS[cmd]}")
+            self._note_once(now, cmd, f"acknowledged {self._name(cmd)} ({cmd}), no effect: {NO_OPS[cmd]}")
         elif cmd not in (p2os.PULSE, p2os.OPEN):
             self._note_once(now, cmd, f"unknown command {cmd} (argument {arg!r}) ignored")
         # Every command, PULSE included, feeds the watchdog.
@@ -336,6 +336,10 @@ class EmulatorCore:
             self._watchdog_tripped = False
             self._event(now, "watchdog cleared")
         return b""
+
+    @staticmethod
+    def _name(cmd: int) -> str:
+        return p2os.COMMAND_NAMES.get(cmd) or _EXTRA_NAMES.get(cmd, f"CMD{cmd}")
 
     def _note_once(self, now: float, cmd: int, text: str) -> None:
         if cmd not in self._noted:
