@@ -291,6 +291,11 @@ def test_defaults_ack_and_unknown_commands_are_reported_once():
     unknown = [e for e in events if "unknown" in e]
     assert len(unknown) == 1 and "123" in unknown[0]
     assert [c.name for c in r.core.commands[-3:]] == ["BATTERYINFO", "SOUNDTOG", "CMD123"]
+    # A motion command with a string where its number should be: reported as such, not as unknown.
+    r.send(p2os.MOVE, "300")
+    r.step()
+    assert not r.sip.moving and r.core.move_done
+    assert any("MOVE (8): expected an integer" in e for _, e in r.core.events)
 
 
 def test_sips_keep_a_fixed_grid_and_missed_deadlines_keep_the_motion():

@@ -55,6 +55,10 @@ NO_OPS: dict[int, str] = {
     p2os.SIM_RESET: "not emulated",
 }
 
+#: Commands whose argument must be an integer (one without is reported, once, and ignored).
+_INT_ARG = frozenset((p2os.VEL, p2os.RVEL, p2os.ROTATE, p2os.VEL2, p2os.MOVE, p2os.HEAD, p2os.DHEAD, p2os.SETV,
+                      p2os.SETRV, p2os.SETA, p2os.SETRA))
+
 #: Most SIP periods of motion made up at once after the emulator was held up (a stopped process).
 MAX_CATCH_UP = 20
 
@@ -282,7 +286,10 @@ class EmulatorCore:
         drive = self.drive
         num = arg if isinstance(arg, int) else None
         enabled = self.motors_enabled
-        if cmd == p2os.ENABLE:
+        if cmd in _INT_ARG and num is None:
+            self._note_once(now, cmd, f"ignored {self._name(cmd)} ({cmd}): expected an integer argument, "
+                                      f"but got {arg!r}")
+        elif cmd == p2os.ENABLE:
             self.motors_enabled = bool(arg)
             if not self.motors_enabled:
                 drive.halt()
@@ -415,7 +422,7 @@ class EmulatorCore:
         return sip
 
     def _step_body(self) -> tuple[float, float]:
-        """Move the body through one SIP period; return the (v, w) it was last commanded."""
+        """Move the body through one SIP period; return the drive's (v, w) at its end (m/s, rad/s)."""
         drive, body = self.drive, self.body
         if not self.motors_enabled:
             body.step(0.0, 0.0, self.period)
