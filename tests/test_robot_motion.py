@@ -298,7 +298,7 @@ def test_defaults_ack_and_unknown_commands_are_reported_once():
     assert any("MOVE (8): expected an integer" in e for _, e in r.core.events)
 
 
-def test_sips_keep_a_fixed_grid_and_missed_deadlines_keep_the_motion():
+def test_sips_keep_a_fixed_grid_and_missed_deadlines_are_sent_late():
     core = EmulatorCore(FreeBody())
     for pkt in (p2os.sync0(), p2os.sync1(), p2os.sync2(), p2os.open_(), p2os.enable(True), p2os.vel(200)):
         core.receive(pkt, 0.0)
@@ -306,6 +306,7 @@ def test_sips_keep_a_fixed_grid_and_missed_deadlines_keep_the_motion():
     assert core.tick(0.19) == b""                # ... the next is still due at 0.2, not 0.23
     assert core.tick(0.2)
     core.receive(p2os.pulse(), 0.2)
-    assert core.tick(0.55)                       # 0.3, 0.4 and 0.5 missed: one SIP with all their motion
-    assert core.body.pose.x == pytest.approx(0.2 * 0.5)
+    burst = p2os.Decoder().feed(core.tick(0.55))  # 0.3, 0.4 and 0.5 missed: all three, late
+    xs = [p2os.decode_sip(p).xpos * DIST for p in burst]
+    assert xs == pytest.approx([60, 80, 100], abs=DIST)   # one period (20 mm at 200 mm/s) each
     assert core.tick(0.59) == b"" and core.tick(0.6)

@@ -59,7 +59,7 @@ NO_OPS: dict[int, str] = {
 _INT_ARG = frozenset((p2os.VEL, p2os.RVEL, p2os.ROTATE, p2os.VEL2, p2os.MOVE, p2os.HEAD, p2os.DHEAD, p2os.SETV,
                       p2os.SETRV, p2os.SETA, p2os.SETRA))
 
-#: Most SIP periods of motion made up at once after the emulator was held up (a stopped process).
+#: Most SIP periods made up at once (a burst of late SIPs) after the emulator was held up.
 MAX_CATCH_UP = 20
 
 #: Names of the commands the codec has no name for (for logs).
@@ -381,27 +381,35 @@ class EmulatorCore:
         return self._next_sip if self.is_open else None
 
     def tick(self, now: float) -> bytes:
-        """Advance the body and return a SIP if one is due (else b'')."""
+        """Advance the body and return the SIP(s) due by ``now`` (else b'').
+
+        Deadlines lie on a fixed grid (OPEN + k periods): a late SIP does not shift the next one. If
+        the emulator was held up past several deadlines, each still moves the body one period and
+        sends its SIP (a burst), so every SIP stands for exactly one period of motion, as on the
+        firmware; past MAX_CATCH_UP periods the rest are dropped (the robot paused with the process)
+        and the grid keeps its phase.
+        """
         if not self.is_open or now < self._next_sip - 1e-6:  # tolerate float drift of the schedule
             return b""
+        out = bytearray()
+        due = 0
+        while now >= self._next_sip - 1e-6:
+            if due < MAX_CATCH_UP:
+                out += self._period(now)
+            due += 1
+            self._next_sip += self.period
+        if due > 1:
+            self._event(now, f"{due - 1} SIP deadline(s) missed: sent late" +
+                        (f", {due - MAX_CATCH_UP} dropped" if due > MAX_CATCH_UP else ""))
+        return bytes(out)
+
+    def _period(self, now: float) -> bytes:
+        """One period of the firmware: watchdog, motion, then the SIP (or a scripted fault)."""
         if self.watchdog > 0 and now - self._last_rx > self.watchdog and not self._watchdog_tripped:
             self._watchdog_tripped = True
             self.drive.stop()
             self._event(now, "watchdog expired: drives stopped")
         v, w = self._step_body()
-        # A fixed grid of deadlines (open time + k periods): a late SIP does not shift the next one.
-        # Deadlines missed altogether (a stalled process) still move the body, so the robot's
-        # motion keeps to the clock, but only one SIP goes out; past MAX_CATCH_UP periods the
-        # body waits (as if the firmware had paused too), and the grid keeps its phase.
-        self._next_sip += self.period
-        missed = 0
-        while now >= self._next_sip - 1e-6:
-            if missed < MAX_CATCH_UP:
-                v, w = self._step_body()
-            missed += 1
-            self._next_sip += self.period
-        if missed:
-            self._event(now, f"{missed} SIP deadline(s) missed: the next SIP carries their motion")
         f = self.faults
         since = now - self._open_t
         if f.drop_after is not None and since >= f.drop_after and not self.drop_requested:
@@ -411,7 +419,7 @@ class EmulatorCore:
         if f.silent_after is not None and since >= f.silent_after and not self.silent:
             self.silent = True
             self._event(now, "fault: going silent")
-        if self.silent:
+        if self.silent or self.drop_requested:
             return b""
         self.sips_sent += 1
         sip = p2os.encode_sip(self.make_sip(v, w))
