@@ -170,9 +170,14 @@ def test_wheel_stall_stops_the_session(rulebase):
 def test_time_limit_is_an_outcome_and_stops_the_robot(rulebase):
     srv = serve("tcp")
     try:
+        start = time.monotonic()
         res = session(srv, rulebase, (5.0, 0.0), max_time=0.5)
+        took = time.monotonic() - start
         assert res.outcome == "timeout" and EXIT_CODES["timeout"] == 4
-        assert 0.5 <= res.indexes.time_s <= 0.7
+        # It ends at the first SIP 0.5 s after the first one, or, when a SIP comes late (a loaded
+        # machine), at 0.5 s of wall clock from OPEN: so never early, and never much past the limit.
+        # (time_s >= 0.5 held only on an idle machine: with two busy processes it failed 4 runs in 15.)
+        assert took >= 0.5 and res.indexes.time_s <= 0.7
         assert_stopped_and_closed(srv.core, session_zeroed=False)
     finally:
         srv.stop()
