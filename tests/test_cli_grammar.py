@@ -157,3 +157,12 @@ def test_the_live_table_explains_itself_in_one_line():
     assert LEGEND in lines and len(LEGEND) <= 100
     for word in ("R:", "share", "R_v", "green"):
         assert word in LEGEND
+
+
+@pytest.mark.parametrize("command", [["sim"], ["emulate"], ["compare"], ["report"], ["run"]])
+def test_every_command_that_takes_a_world_calls_it_world_or_w(command):
+    from typer.main import get_command
+
+    cmd = get_command(app).get_command(None, command[0])
+    names = {o for p in cmd.params for o in p.opts}
+    assert {"--world", "-w"} <= names

@@ -148,4 +148,4 @@ def test_run_with_a_map_reaches_a_named_goal_round_the_wall_against_the_emulator
 
 def test_run_start_without_map_is_a_usage_error():
     r = runner.invoke(app, ["run", "--robot", "socket://127.0.0.1:1", "--goal", "1,0", "--start", "0,0,0"])
-    assert r.exit_code == 2 and "--start needs --map" in r.output
+    assert r.exit_code == 2 and "--start needs --world" in r.output

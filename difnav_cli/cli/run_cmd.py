@@ -63,10 +63,10 @@ def live_navigator(rb, world, goal: tuple[float, float]):
 def run(
     robot: str = typer.Option(..., "--robot", help="Serial device (/dev/ttyS0, /dev/ttyUSB0, a pty) or a pyserial URL "
                               "(socket://127.0.0.1:8101 for MobileSim or `difnav emulate`, rfc2217://host:port)."),
-    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres in the odometry frame (0,0 heading 0 at start); with --map, a named goal of the map or X,Y in the map's frame."),
-    map_file: Optional[Path] = typer.Option(None, "--map", help="Navigate on this map (an ARIA .map or a world YAML): the route is planned on it, the robot starts at its home or --start, and --goal is in its frame."),
-    start: Optional[str] = typer.Option(None, "--start", help="With --map: where the robot stands, X,Y,DEG in the map's frame (default: the map's RobotHome or Dock)."),
-    plan: bool = typer.Option(False, "--plan", help="Navigate without a map: routes on what the sonar has seen, with recovery when stuck (implied by --map and by a rule base with a 'navigator:' block)."),
+    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres in the odometry frame (0,0 heading 0 at start); with --world, a named goal of the map or X,Y in the map's frame."),
+    map_file: Optional[Path] = typer.Option(None, "--world", "-w", "--map", metavar="WORLD", help="Navigate on this world (an ARIA .map, a world YAML or a built-in name; --map is the same option): the route is planned on it, the robot starts at its home or --start, and --goal is in its frame."),
+    start: Optional[str] = typer.Option(None, "--start", help="With --world: where the robot stands, X,Y,DEG in the map's frame (default: the map's RobotHome or Dock)."),
+    plan: bool = typer.Option(False, "--plan", help="Navigate without a map: routes on what the sonar has seen, with recovery when stuck (implied by --world and by a rule base with a 'navigator:' block)."),
     baud: int = typer.Option(9600, "--baud", help="Serial baud rate (Pioneer 2 default 9600; ignored for socket://)."),
     host_baud: Optional[int] = typer.Option(None, "--host-baud", help="Ask the robot to switch to this baud (HOSTBAUD), e.g. 38400."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
@@ -97,7 +97,7 @@ def run(
     console = Console(highlight=False)
     with cli_errors():
         if start is not None and map_file is None:
-            raise DifnavError("--start needs --map (the odometry frame starts at 0,0 heading 0)", exit_code=2)
+            raise DifnavError("--start needs --world (the odometry frame starts at 0,0 heading 0)", exit_code=2)
         from difnav_cli.robot import p2os
 
         if host_baud is not None and host_baud not in p2os.HOSTBAUD_RATES.values():
@@ -108,8 +108,10 @@ def run(
         rb = load_rulebase(rules_path)
         navigator, frame, world = None, None, None
         if map_file is not None:
+            from difnav_cli.cli.common import world_file
             from difnav_cli.sim.world import load_runnable_world
 
+            map_file = world_file(map_file)
             world = load_runnable_world(map_file, rb.robot.radius, goal=goal, start=start)
             g, frame = world.goal, world.start
         else:
