@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from difnav_cli.navigator import search  # noqa: E402
 from difnav_cli.navigator.costmap import CostMap, CostMapParams  # noqa: E402
-from difnav_cli.navigator.planners import PLANNERS  # noqa: E402
+from difnav_cli.navigator.planners import PLANNERS, PlannerParams  # noqa: E402
 from difnav_cli.sim.world import load_world  # noqa: E402
 
 RADIUS = 0.25
@@ -235,6 +235,12 @@ def main() -> int:
         print(f"  {'method':<30} {'CPU ms':>8} {'/ 20 ms':>8} {'wall ms':>8} {'cost':>9}  note")
         for label, cpu, wall, cost, note in run_case(c, s, g, args.repeats):
             print(f"  {label:<30} {cpu * 1e3:8.2f} {cpu / target:8.2f} {wall * 1e3:8.2f} {cost:9.3f}  {note}")
+        raw = PLANNERS.get("dijkstra")().plan(c, s, g)
+        kept = PLANNERS.get("dijkstra")(PlannerParams(smooth_passes=20))
+        kept.plan(c, s, g)
+        cpu_s, _, smoothed = _best(lambda: kept.plan(c, s, g), args.repeats)
+        print(f"  route length {raw.length:.2f} m raw, {smoothed.length:.2f} m after 20 smoothing passes "
+              f"(a replan on the kept field with smoothing: {cpu_s * 1e3:.2f} ms CPU)")
     print("\nlibraries (not dependencies): import time, installed size")
     for label, module, dists in (("scipy.sparse.csgraph", "scipy.sparse.csgraph", ["scipy"]),
                                  ("skimage.graph.MCP_Geometric", "skimage.graph; skimage.graph.MCP_Geometric",

@@ -211,3 +211,46 @@ def test_dijkstra_cost_to_go_is_the_route_cost_and_is_reused(compiled):
     cm.update_blocked(blocked)
     p.plan(cm, (2.0, 0.5), world.goal)
     assert p._field is not field  # the cost map changed: a new field
+
+
+@pytest.mark.parametrize("compiled", PATHS)
+def test_cost_to_go_in_the_lethal_band_is_read_from_the_field_nearby(compiled):
+    # open floor, the goal 3 m right of a 1-cell wall's face: a robot pressed against the wall (in the
+    # lethal band, where the field itself is inf) reads about the cost from the band's edge plus the gap
+    blocked = np.zeros((60, 80), dtype=bool)
+    blocked[:, 10] = True  # wall face at x = 1.1
+    cm = CostMap.build(blocked, 0.1, (0.0, 0.0), 0.25, CostMapParams(wall_weight=0.0))
+    r = PLANNERS.get("dijkstra")(compiled=compiled).plan(cm, (5.05, 3.05), (5.05, 3.05))
+    ctg = r.cost_to_go
+    assert math.isinf(ctg.dist[30, 12]) and cm.lethal_at(1.25, 3.05)
+    # the nearest free cells are at x = 1.45 (clearance 0.3 = radius + inflation); from there 3.6 m to go
+    assert ctg.at(1.25, 3.05) == pytest.approx(3.6 + 0.2, abs=1e-9)
+    assert ctg.at(1.45, 3.05) == pytest.approx(3.6, abs=1e-9)
+    assert math.isinf(ctg.at(-1.0, 3.0))  # off the grid
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_smoothing_takes_out_the_zigzag_without_moving_nearer_a_wall(kind):
+    from difnav_cli.navigator.planners import PlannerParams, _cost_of
+
+    name, compiled = kind
+    # open floor: an 8-connected route at a shallow angle is the octile length; smoothed, it tends to
+    # the straight line (never below it)
+    cm = CostMap.build(np.zeros((80, 90), dtype=bool), 0.1, (0.0, 0.0), 0.25, CostMapParams())
+    a, b = (2.05, 2.05), (6.95, 3.95)
+    raw = PLANNERS.get(name)(compiled=compiled).plan(cm, a, b)
+    smooth = PLANNERS.get(name)(PlannerParams(smooth_passes=50), compiled=compiled).plan(cm, a, b)
+    assert raw.length == pytest.approx(octile(a, b), abs=1e-9)
+    assert math.dist(a, b) - 1e-9 <= smooth.length < raw.length - 0.25
+    assert tuple(smooth.points[0]) == a and tuple(smooth.points[-1]) == b
+    # in the office: no point moves to a dearer cell, and nothing of it is lethal
+    world = load_world(WORLDS / "office.yaml")
+    cm = CostMap.from_grid(world.grid, 0.25)
+    start = (world.start.x, world.start.y)
+    raw = PLANNERS.get(name)(compiled=compiled).plan(cm, start, world.goal)
+    smooth = PLANNERS.get(name)(PlannerParams(smooth_passes=50), compiled=compiled).plan(cm, start, world.goal)
+    assert len(smooth.points) == len(raw.points) and smooth.length < raw.length
+    assert (_cost_of(cm, smooth.points) <= _cost_of(cm, raw.points)).all()
+    for p, q in zip(smooth.points, smooth.points[1:]):
+        for t in np.linspace(0, 1, 51):
+            assert not cm.lethal_at(*(p + t * (q - p)))

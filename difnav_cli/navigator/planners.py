@@ -24,6 +24,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from difnav_cli.config.fields import param
 from difnav_cli.navigator import search
 from difnav_cli.navigator.costmap import CostMap
 from difnav_cli.registry import Registry
@@ -35,24 +36,39 @@ _ESCAPE_CELLS = 50_000
 
 
 class CostToGo:
-    """Dijkstra's cost-to-go field toward one goal: ``at(x, y)`` -> cost * m (inf unreachable/lethal)."""
+    """Dijkstra's cost-to-go field toward one goal: ``at(x, y)`` -> cost * m (inf where unreachable).
 
-    def __init__(self, dist: np.ndarray, resolution: float, origin: tuple[float, float], offset: float = 0.0):
+    reach: how far (m) ``at`` looks from a lethal cell for the field (the lethal band's width and a
+    cell): a robot close to a wall still reads a cost-to-go, so progress can be measured there too.
+    """
+
+    def __init__(self, dist: np.ndarray, resolution: float, origin: tuple[float, float], offset: float = 0.0,
+                 reach: float = 0.0):
         self.dist = dist
         self.dist.flags.writeable = False
         self.resolution = resolution
         self.origin = origin
         self.offset = offset  # cost of the last leg when the goal itself lies in the lethal band
+        self._k = int(math.ceil(reach / resolution)) if reach > 0 else 0
 
     def at(self, x: float, y: float) -> float:
-        """Cost-to-go (cost * m) from the cell holding (x, y); inf outside the grid, in lethal cells
-        and where the goal cannot be reached."""
+        """Cost-to-go (cost * m) from the cell holding (x, y); inf outside the grid and where the goal
+        cannot be reached. In a lethal cell: the least over the field's cells within ``reach`` of
+        their cost-to-go plus the straight distance to them (m, at cost 1: a lower bound)."""
         ix = math.floor((x - self.origin[0]) / self.resolution)
         iy = math.floor((y - self.origin[1]) / self.resolution)
         h, w = self.dist.shape
         if not (0 <= ix < w and 0 <= iy < h):
             return math.inf
-        return self.dist.item(iy, ix) + self.offset
+        v = self.dist.item(iy, ix)
+        if v == math.inf and self._k:
+            k = self._k
+            y0, y1, x0, x1 = max(0, iy - k), min(h, iy + k + 1), max(0, ix - k), min(w, ix + k + 1)
+            win = self.dist[y0:y1, x0:x1]
+            if np.isfinite(win).any():
+                oy, ox = np.mgrid[y0 - iy:y1 - iy, x0 - ix:x1 - ix]
+                v = float((win + np.hypot(ox, oy) * self.resolution).min())
+        return v + self.offset
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +102,11 @@ class Route:
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """Planner settings (none yet: the cost map's parameters shape the route)."""
+    """Planner settings (the navigator's ``planner:`` block; the cost map's parameters shape the route)."""
+
+    smooth_passes: int = param(0, unit="1", ge=0, le=200,
+                               doc="passes of the route smoothing that takes out the grid's zigzag without "
+                                   "moving any point to a dearer (nearer a wall) cell; 0 = the raw grid route")
 
 
 class Planner:
@@ -123,7 +143,8 @@ class AStarPlanner(Planner):
         if found is None:
             return None
         cells, cost = found
-        return _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost + s_cost + g_cost)
+        route = _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost + s_cost + g_cost)
+        return smooth(route, costmap, self.params.smooth_passes)
 
 
 @PLANNERS.register("dijkstra")
@@ -157,9 +178,10 @@ class DijkstraPlanner(Planner):
         cells = search.descend(dist, nxt, (s_cell % w, s_cell // w))
         if cells is None:
             return None
-        ctg = CostToGo(dist, costmap.resolution, costmap.origin, g_cost)
+        ctg = CostToGo(dist, costmap.resolution, costmap.origin, g_cost, reach=costmap.r_lethal + costmap.resolution)
         cost = dist.item(s_cell // w, s_cell % w) + s_cost + g_cost
-        return _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost, ctg)
+        route = _route(costmap, start_xy, goal_xy, s_leg + cells[1:] + g_leg[::-1][1:], cost, ctg)
+        return smooth(route, costmap, self.params.smooth_passes)
 
 
 # -- shared pieces -----------------------------------------------------------------------------------
@@ -235,3 +257,42 @@ def _route(costmap: CostMap, start_xy, goal_xy, cells: list[int], cost: float,
     else:
         pts = np.vstack([pts, [(float(goal_xy[0]), float(goal_xy[1]))]])
     return Route.from_points(pts, cost, ctg)
+
+
+def _cost_of(costmap: CostMap, p: np.ndarray) -> np.ndarray:
+    """Cell cost (per m; inf lethal or off the grid) at points p (n, 2) m."""
+    r = costmap.resolution
+    ix = np.floor((p[:, 0] - costmap.origin[0]) / r).astype(np.intp)
+    iy = np.floor((p[:, 1] - costmap.origin[1]) / r).astype(np.intp)
+    h, w = costmap.shape
+    inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    out = np.full(len(p), np.inf)
+    out[inside] = costmap.cost[iy[inside], ix[inside]]
+    return out
+
+
+def smooth(route: Route, costmap: CostMap, passes: int, alpha: float = 0.5) -> Route:
+    """The route with its grid zigzag relaxed: ``passes`` times, every interior point moves ``alpha``
+    of the way toward the midpoint of its neighbours, where that cell costs no more than the one it
+    leaves (so no point moves nearer a wall: corners are rounded on the corridor's centre line, not
+    cut). Ends stay; points in the lethal band (an escape) stay. If the result crossed a lethal cell
+    between points, the raw route is returned. Same cost and cost_to_go (the search's)."""
+    if passes <= 0 or len(route.points) < 3:
+        return route
+    from difnav_cli.navigator.route import line_of_sight  # route.py imports this module
+
+    p = np.array(route.points)
+    c = _cost_of(costmap, p)
+    movable = np.isfinite(c)
+    movable[0] = movable[-1] = False
+    for _ in range(passes):
+        q = p[1:-1] + alpha * (0.5 * (p[:-2] + p[2:]) - p[1:-1])
+        cq = _cost_of(costmap, q)
+        ok = movable[1:-1] & (cq <= c[1:-1])
+        p[1:-1][ok] = q[ok]
+        c[1:-1][ok] = cq[ok]
+    for i in range(len(p) - 1):
+        if movable[i] or movable[i + 1]:
+            if not line_of_sight(costmap, p[i], p[i + 1], leaving=not movable[i]):
+                return route
+    return Route.from_points(p, route.cost, route.cost_to_go)
