@@ -107,6 +107,9 @@ def test_update_blocked_equals_a_fresh_build(seed):
     assert np.array_equal(cm.clearance, fresh.clearance)
     assert np.array_equal(cm.lethal, fresh.lethal)
     assert np.array_equal(cm.cost, fresh.cost)
+    lo, hi = cm.cost_range  # what the Dijkstra planner sizes its buckets by
+    fin = cm.cost[np.isfinite(cm.cost)]
+    assert lo == fin.min() and fin.max() <= hi == 1.0 + p.wall_weight + p.unknown_cost
     assert cm.version == v0 + 1
     assert cm.update_blocked(new) == 0 and cm.version == v0 + 1  # nothing changed: no new version
 

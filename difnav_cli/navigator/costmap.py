@@ -204,6 +204,12 @@ class CostMap:
         self.lethal[r0:r1, c0:c1] = lethal
         self.cost[r0:r1, c0:c1] = np.where(lethal, np.inf, cost)
 
+    @property
+    def cost_range(self) -> tuple[float, float]:
+        """(least finite cost, an upper bound of the costs: 1 + wall_weight + unknown_cost), per m."""
+        p = self.params
+        return self.min_cost, 1.0 + p.wall_weight + (p.unknown_cost if self.unknown is not None else 0.0)
+
     def _min_cost(self) -> float:
         finite = self.cost[~self.lethal]
         return float(finite.min()) if finite.size else 1.0

@@ -163,7 +163,7 @@ class DijkstraPlanner(Planner):
         if self._key != key or self._field is None:
             w = costmap.shape[1]
             self._field = search.dijkstra(costmap.cost, costmap.resolution, (goal_cell % w, goal_cell // w),
-                                          compiled=self.compiled)
+                                          compiled=self.compiled, cost_range=costmap.cost_range)
             self._key = key
             self._costmap = costmap  # holds the map alive so id() cannot be reused while cached
         return self._field

@@ -74,19 +74,21 @@ def astar(cost: np.ndarray, res: float, start: tuple[int, int], goal: tuple[int,
     return _astar_py(c.ravel().tolist(), w, h, s, g, hs, hd, hw, SQRT2 - 1.0)
 
 
-def dijkstra(cost: np.ndarray, res: float, goal: tuple[int, int], *,
-             compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
+def dijkstra(cost: np.ndarray, res: float, goal: tuple[int, int], *, compiled: bool | None = None,
+             cost_range: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Cost-to-go from every cell to cell ``goal`` (ix, iy): (dist float64 [iy, ix] in cost * m, inf
     where unreachable; nxt int64 [iy, ix], the flat index of the next cell toward the goal, -1 at the
     goal and where unreachable). Following ``nxt`` from any reachable cell is a least-cost path.
 
     The open set is a bucket queue (``bucket_plan``) where the cost range allows it, else the heap.
+    cost_range: (a lower bound of the finite costs > 0, an upper bound), if the caller knows them
+    (CostMap.cost_range): saves the pass over the grid that finds them.
     """
     c = _flat_cost(cost)
     h, w = c.shape
     g = goal[1] * w + goal[0]
     hs, hd = _steps(res)
-    delta, nb = bucket_plan(c, hs, hd)
+    delta, nb = bucket_plan(c, hs, hd, cost_range)
     dist = np.empty(h * w)
     nxt = np.empty(h * w, dtype=np.int64)
     if _use_c(compiled):
@@ -103,7 +105,8 @@ def dijkstra(cost: np.ndarray, res: float, goal: tuple[int, int], *,
 MAX_BUCKETS = 4096
 
 
-def bucket_plan(cost: np.ndarray, hs: float, hd: float) -> tuple[float, int]:
+def bucket_plan(cost: np.ndarray, hs: float, hd: float,
+                cost_range: tuple[float, float] | None = None) -> tuple[float, int]:
     """(delta, nb) of Dijkstra's bucket queue (Dial's algorithm), or (0.0, 0) for the heap.
 
     Every step costs at least 2 c_min hs; buckets of width delta = c_min hs (half that) mean a step
@@ -113,11 +116,14 @@ def bucket_plan(cost: np.ndarray, hs: float, hd: float) -> tuple[float, int]:
     Dial's queue pops in O(1) where the heap's sift-down costs ~12 mispredicted comparisons a pop:
     on the 512,000-cell building of bench_planner.py the field takes a fraction of the heap's time.
     """
-    finite = cost[np.isfinite(cost)]
-    if finite.size == 0:
-        return 0.0, 0
-    c_min, c_max = float(finite.min()), float(finite.max())
-    if not c_min > 0.0:
+    if cost_range is None:
+        finite = cost[np.isfinite(cost)]
+        if finite.size == 0:
+            return 0.0, 0
+        c_min, c_max = float(finite.min()), float(finite.max())
+    else:
+        c_min, c_max = float(cost_range[0]), float(cost_range[1])
+    if not (c_min > 0.0 and math.isfinite(c_max)):
         return 0.0, 0
     delta = c_min * hs
     need = int(2.0 * c_max * hd / delta) + 3
