@@ -316,7 +316,9 @@ def test_forget_returns_every_cell_to_the_prior_and_counts_as_a_change():
     g.forget()
     assert g.version == v + 1 and not g.blocked().any() and len(g.take_new_blocked()) == 0
     L = g.log_odds()
-    assert np.all(L[~np.isnan(L)] == 0.0) and np.isnan(L).sum() == 120 // 2  # the wall's column of cells
+    # the wall's column of learned cells and the column touching it on each side (f167db9: a learned cell
+    # touching a map wall is the wall's)
+    assert np.all(L[~np.isnan(L)] == 0.0) and np.isnan(L).sum() == 3 * (120 // 2)
     assert np.array_equal(g.occupied(), prior)
 
 
