@@ -73,32 +73,75 @@ def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: 
             for w in worlds for f in fusions for s in range(seeds)]
 
 
+def _worker_init() -> None:
+    """In each worker: signals are the main process's business (it stops the workers itself, so Ctrl-C
+    to the process group prints no traceback per worker), and a worker dies with the main process (a
+    kill -9 of ``difnav compare`` must not leave workers holding its output pipe)."""
+    import signal
+
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG (Linux)
+    except (OSError, AttributeError):
+        pass  # not Linux: the pool's own shutdown is all there is
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    # Cancelled futures do not stop a running episode; without this, shutdown (and interpreter exit)
+    # waits for every worker to finish its current run, and a second signal orphans them.
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            proc.kill()
+        except (OSError, ValueError, AttributeError):
+            pass
+
+
+def job_order(jobs: Sequence[Job]) -> Callable[[RunResult], int]:
+    """Sort key: a result's place in ``jobs`` (world, strategy, seed as given), not completion order."""
+    place = {(j.world, j.fusion, j.seed): i for i, j in enumerate(jobs)}
+    return lambda r: place.get((r.world, r.fusion, r.seed), len(place))
+
+
 def run_jobs(jobs: Sequence[Job], workers: int,
              on_done: Callable[[RunResult], None] | None = None) -> tuple[list[RunResult], bool]:
-    """Run ``jobs`` on ``workers`` processes (1 = in this process).
+    """Run ``jobs`` on ``workers`` processes (1 = in this process; never more than there are jobs).
 
-    Returns (results finished, interrupted). Ctrl-C stops early and keeps what finished.
+    Returns (results finished, in the order of ``jobs``; interrupted). Ctrl-C (KeyboardInterrupt, and
+    ``signals.Terminated`` for SIGTERM) stops early, stops the workers and keeps what finished.
     """
+    from difnav_cli.signals import deferred_interrupts
+
     results: list[RunResult] = []
+    workers = max(1, min(workers, len(jobs)))
 
     def done(r: RunResult) -> None:
         results.append(r)
         if on_done:
             on_done(r)
 
+    def ordered() -> list[RunResult]:
+        return sorted(results, key=job_order(jobs))
+
     if workers <= 1:
         try:
             for job in jobs:
                 done(run_job(job))
         except KeyboardInterrupt:
-            return results, True
-        return results, False
-    pool = ProcessPoolExecutor(max_workers=workers)
+            return ordered(), True
+        return ordered(), False
     interrupted = False
+    pool = None
     try:
         it = iter(jobs)
-        # A bounded queue, so Ctrl-C does not leave hundreds of queued episodes to drain.
-        pending = {pool.submit(run_job, j) for _, j in zip(range(workers * 3), it)}
+        # The workers are forked on the first submit: with signals held, none can land in a worker
+        # before _worker_init ignores them (a held one reaches this process afterwards).
+        with deferred_interrupts():
+            pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
+            # A bounded queue, so Ctrl-C does not leave hundreds of queued episodes to drain.
+            pending = {pool.submit(run_job, j) for _, j in zip(range(workers * 3), it)}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -109,8 +152,11 @@ def run_jobs(jobs: Sequence[Job], workers: int,
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        pool.shutdown(wait=not interrupted, cancel_futures=True)
-    return results, interrupted
+        if pool is not None:
+            if interrupted:
+                _stop_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+    return ordered(), interrupted
 
 
 def _mean_std(values: list[float]) -> tuple[float, float]:
@@ -151,26 +197,57 @@ def check_results_path(path: Path) -> Path:
         raise DifnavError(f"--out expects FILE.csv or FILE.json, but got '{path}'", exit_code=2)
     if not path.parent.is_dir():
         raise DifnavError(f"{path}: cannot write results: no such folder {path.parent}", exit_code=2)
+    from difnav_cli.files import folder_write_problem
+
+    problem = folder_write_problem(path.parent)
+    if problem is not None:
+        raise DifnavError(f"{path}: cannot write results: {problem} (folder {path.parent})", exit_code=2)
     return path
 
 
-def write_results(path: Path, results: list[RunResult], rows: list[dict]) -> None:
-    """CSV (one row per run) or JSON (runs and the aggregate), by the file's suffix."""
+def _strict(obj):
+    # JSON has no NaN: a pair with no success has no mean, which is null (strict parsers refuse NaN)
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    return obj
+
+
+def write_results(path: Path, results: list[RunResult], rows: list[dict], planned: int | None = None) -> None:
+    """CSV (one row per run) or JSON (runs, the aggregate, and ``planned``: how many runs were asked for),
+    by the file's suffix. The file is replaced whole (written beside it, then renamed), so it is valid
+    at every moment: ``compare`` rewrites it after each run and a kill -9 keeps every finished one."""
     from difnav_cli.errors import DifnavError
 
+    tmp = path.with_name(f".{path.name}.part")
     try:
         if path.suffix.lower() == ".json":
-            data = {"runs": [{k: v for k, v in asdict(r).items() if k != "path"} for r in results], "summary": rows}
-            path.write_text(json.dumps(data, indent=1, default=str))
+            data = {"runs": [{k: v for k, v in asdict(r).items() if k != "path"} for r in results], "summary": rows,
+                    "finished": len(results), "planned": planned if planned is not None else len(results)}
+            tmp.write_text(json.dumps(_strict(data), indent=1, default=str, allow_nan=False))
         else:
-            with open(path, "w", newline="") as fh:
+            with open(tmp, "w", newline="") as fh:
                 w = csv.writer(fh)
                 w.writerow(["world", "fusion", "seed", "outcome", *INDEX_KEYS])
                 for r in results:
                     w.writerow([r.world, r.fusion, r.seed, r.outcome, *[r.indexes.get(k) for k in INDEX_KEYS]])
+        os.replace(tmp, path)
     except OSError as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
         raise DifnavError(f"{path}: cannot write results: {exc.strerror or exc}") from None
 
 
-def default_workers() -> int:
+def cpu_count() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+def default_workers(runs: int | None = None) -> int:
+    """One worker per core, never more than ``runs`` (each worker costs a process start and a world load)."""
+    n = cpu_count()
+    return max(1, min(n, runs)) if runs is not None else n

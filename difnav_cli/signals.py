@@ -18,7 +18,8 @@ import signal
 import threading
 from typing import Iterator
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: What stops a command: Ctrl-C, SIGTERM (timeout, CI, containers), SIGHUP (the terminal closed).
+_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 @contextlib.contextmanager
@@ -54,7 +55,11 @@ def _deliver(signum: int, handler) -> None:
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
+    """SIGTERM (or SIGHUP), raised in the main thread so shutdown paths run exactly as on Ctrl-C."""
+
+    def __init__(self, signum: int = signal.SIGTERM) -> None:
+        super().__init__()
+        self.signum = signum
 
 
 class StopSignals:
@@ -63,12 +68,16 @@ class StopSignals:
     the log's last line) runs to its end. A second Ctrl-C a fraction of a millisecond after the first
     used to raise again while the first was being handled, skipping all of that.
 
-    ``exit_code(default)`` is 143 (128 + 15) after a SIGTERM, else ``default``. Wrap the whole command,
-    summary and log included.
+    SIGHUP (the terminal was closed) is handled as SIGTERM: the default action would kill the process
+    with the run's end unwritten.
+
+    ``exit_code(default)`` is 128 + the signal's number after a SIGTERM (143) or SIGHUP (129), else
+    ``default``. Wrap the whole command, summary and log included.
     """
 
     def __init__(self) -> None:
         self.terminated = False
+        self.signum: int | None = None
         self.stopping = False
         self._old: dict = {}
 
@@ -76,13 +85,14 @@ class StopSignals:
         if self.stopping:
             return  # already stopping: the shutdown in progress must not be cut short
         self.stopping = True
-        if signum == signal.SIGTERM:
+        self.signum = signum
+        if signum != signal.SIGINT:
             self.terminated = True
-            raise Terminated()
+            raise Terminated(signum)
         raise KeyboardInterrupt()
 
     def __enter__(self) -> "StopSignals":
-        for s in (signal.SIGINT, signal.SIGTERM):
+        for s in _SIGNALS:
             self._old[s] = signal.signal(s, self._handler)
         return self
 
@@ -96,4 +106,4 @@ class StopSignals:
         self.stopping = True
 
     def exit_code(self, code: int) -> int:
-        return 143 if self.terminated else code
+        return 128 + int(self.signum) if self.terminated and self.signum else code

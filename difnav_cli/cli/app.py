@@ -179,15 +179,68 @@ _register_all()
 uniform_placeholders(app)
 
 
+class _ClosedPipeSafe:
+    """sys.stdout that survives its reader going away (``difnav sim ... | head -1``): the first EPIPE
+    points fd 1 at /dev/null and the command carries on to its end (log summary, robot stop, exit code)
+    instead of dying of BrokenPipeError at the next progress line."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self.closed_pipe = False
+
+    def _divert(self) -> None:
+        import os
+
+        self.closed_pipe = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self._stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+
+    def write(self, text):
+        if self.closed_pipe:
+            return len(text)
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._divert()
+            return len(text)
+
+    def flush(self) -> None:
+        if self.closed_pipe:
+            return
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._divert()
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def main() -> None:
     """Console-script entry point."""
+    from difnav_cli.signals import Terminated
+
+    def terminated(signum, frame):  # noqa: ARG001
+        raise Terminated(signum)
+
+    # Outside a command's own handling (StopSignals), Ctrl-C is KeyboardInterrupt and SIGTERM/SIGHUP
+    # its subclass Terminated: both end at the `except` below with one line, not a traceback.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, terminated)
+    signal.signal(signal.SIGHUP, terminated)
+    sys.stdout = _ClosedPipeSafe(sys.stdout)
     try:
         app()
-    except KeyboardInterrupt:  # a last resort: commands handle Ctrl-C themselves and keep their logs
+    except KeyboardInterrupt as exc:  # a last resort: commands handle Ctrl-C themselves and keep their logs
         typer.echo("interrupted", err=True)
-        sys.exit(130)
+        sys.exit(128 + exc.signum if isinstance(exc, Terminated) else 130)
     finally:
         # The command has finished (its logs closed, the robot stopped): a Ctrl-C now, typically the
         # second of an impatient pair, would land in interpreter shutdown and kill the process by
         # SIGINT, replacing the command's exit status (130, 0, ...). Ignore it for the last milliseconds.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(s, signal.SIG_IGN)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from pathlib import Path
 from typing import List, Optional
 
@@ -13,7 +14,9 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from difnav_cli.cli.common import cli_errors, rules_file, world_file
+from difnav_cli.cli.common import cli_errors, err_console, rules_file, world_file
+from difnav_cli.errors import DifnavError
+from difnav_cli.signals import StopSignals
 
 
 def register(app: typer.Typer) -> None:
@@ -47,17 +50,20 @@ def compare(
         show_default=False),
     fusion: str = typer.Option("dif,blend", "--fusion", help="Comma-separated strategies, e.g. dif,weighted_sum,damn,blend,mobc,priority."),
     seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores; never more than the runs)."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json (checked before the runs start)."),
     goal: Optional[str] = typer.Option(None, "--goal", "-g", help="Goal of every world: a named goal (any letter case) or X,Y (m); .map worlds need one."),
     start: Optional[str] = typer.Option(None, "--start", help="Start pose X,Y,DEG (m, m, degrees) of every world instead of its own."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Picture of the first world's seed-0 paths, one colour per strategy (the extension picks the format, none = PNG)."),
 ) -> None:
-    """Run every world x strategy x seed and print success rates and the paper's indexes (mean ± std over successes)."""
-    from difnav_cli.compare import aggregate, default_workers, make_jobs, run_jobs, write_results
+    """Run every world x strategy x seed and print success rates and the paper's indexes (mean ± std over successes).
+
+    Ctrl-C, SIGTERM or SIGHUP stop early and keep every finished run (table and --out); --out is rewritten
+    as runs finish (at least every 0.25 s), so even a kill -9 keeps nearly all. Exit 0 done, 130/143/129 stopped.
+    """
+    from difnav_cli.compare import aggregate, cpu_count, default_workers, make_jobs, run_jobs, write_results
     from difnav_cli.config.rulebase import load_rulebase
-    from difnav_cli.errors import DifnavError
     from difnav_cli.fusion import FUSIONS
     from difnav_cli.registry import UnknownName
     from difnav_cli.sim.world import load_runnable_world, load_world
@@ -96,12 +102,50 @@ def compare(
             load_runnable_world(w, rb.robot.radius, goal=goal, start=start)
     plot_world = str(worlds[0]) if plot else None
     job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world, goal, start)
-    workers = jobs or default_workers()
+    # Capped at the runs: --jobs 1000 for 4 runs once started ~440 processes (15 s instead of 1 s).
+    workers = min(jobs, len(job_list)) if jobs else default_workers(len(job_list))
+    if jobs and workers > cpu_count():
+        err_console.print(f"difnav: note: {workers} workers on {cpu_count()} cores: they will share them",
+                          markup=False)
     columns = (TextColumn("[bold]compare"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
                TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())
+    finished: list = []
+    out_error: list = []
+    last = {"at": -math.inf, "took": 0.0}
+
+    def checkpoint(r) -> None:
+        # Finished runs reach --out as they come (the file replaced whole, valid at every moment), so a
+        # kill -9 loses at most the last interval's. The interval keeps the rewrites under ~5% of the
+        # time: 20x the last write, at least 0.25 s (600 runs to JSON rewritten after each took 5.5 s).
+        finished.append(r)
+        now = time.monotonic()
+        if out is None or out_error or now - last["at"] < max(0.25, 20 * last["took"]):
+            return
+        from difnav_cli.compare import job_order
+
+        try:
+            write_results(out, sorted(finished, key=job_order(job_list)), aggregate(finished), len(job_list))
+        except DifnavError as exc:
+            out_error.append(exc)  # reported after the table; the runs go on
+        last["at"], last["took"] = time.monotonic(), time.monotonic() - now
+
+    # SIGTERM and SIGHUP stop early like Ctrl-C, keeping what finished; once finishing, all are ignored
+    # (no try/finally: the handlers stay until exit, and main() ignores every signal at the end anyway)
+    stop = StopSignals().__enter__()
     with Progress(*columns, console=console, transient=False, disable=not console.is_terminal) as progress:
         task = progress.add_task("runs", total=len(job_list))
-        results, interrupted = run_jobs(job_list, workers, on_done=lambda r: progress.advance(task))
+
+        def on_done(r) -> None:
+            checkpoint(r)
+            progress.advance(task)
+
+        try:
+            results, interrupted = run_jobs(job_list, workers, on_done=on_done)
+        except KeyboardInterrupt:  # before the runs started, or between two of them
+            from difnav_cli.compare import job_order
+
+            results, interrupted = sorted(finished, key=job_order(job_list)), True
+        stop.finishing()  # the table and the results file are written whatever is pressed now
     rows = aggregate(results)
     # No rules between columns and two-line headers: the table is as wide as its values (about 90 columns).
     # Too narrow a terminal cuts the world and strategy names, never a number (each numeric column is
@@ -130,7 +174,7 @@ def compare(
     console.print(table)
     with cli_errors():
         if out is not None:
-            write_results(out, results, rows)
+            write_results(out, results, rows, len(job_list))
             console.print(f"results: {out}")
         if plot is not None:
             from difnav_cli.plot import plot_paths
@@ -140,5 +184,5 @@ def compare(
 
             plot_paths(plot, apply_overrides(load_world(plot_world), goal, start), paths, title=f"{Path(plot_world).stem}: seed 0 per strategy")
             console.print(f"plot: {plot}")
-    raise typer.Exit(130 if interrupted else 0)
-
+    stop.__exit__()
+    raise typer.Exit(stop.exit_code(130) if interrupted else 0)
