@@ -62,6 +62,11 @@ def check_plot_path(path: str | os.PathLike) -> Path:
     parent = p.parent
     if not parent.is_dir():
         raise DifnavError(f"{p}: cannot write the plot: no such folder {parent}", exit_code=2)
+    from difnav_cli.files import folder_write_problem
+
+    problem = folder_write_problem(parent)
+    if problem is not None:  # it used to fail only after the whole run
+        raise DifnavError(f"{p}: cannot write the plot: {problem} (folder {parent})", exit_code=2)
     return p
 
 

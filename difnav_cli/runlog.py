@@ -67,8 +67,19 @@ def nav_to_log(nav: Any) -> dict:
     return out
 
 
+class LogWriteError(DifnavError):
+    """The run log could not be written (a full disk, a lost mount): the run must end, not crash."""
+
+    def __init__(self, message: str):
+        super().__init__(message, exit_code=2)
+
+
 class RunLogWriter:
-    """Appends records to a JSONL file, flushing each line. Use as a context manager."""
+    """Appends records to a JSONL file, flushing each line. Use as a context manager.
+
+    A failed write (``--log /dev/full``, a disk filling mid-run) raises ``LogWriteError`` once; the log
+    is closed and later writes do nothing, so the command can stop the run and print its summary.
+    """
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
@@ -77,13 +88,26 @@ class RunLogWriter:
         except OSError as exc:
             raise DifnavError(f"{self.path}: cannot write the run log: {exc.strerror or exc}") from None
         self.lines = 0
+        self.failed: str | None = None  # the error message, once a write has failed
 
     def write(self, record: dict) -> None:
         if self._fh is None:
             return
-        self._fh.write(json.dumps(_clean(record), separators=(",", ":")) + "\n")
-        self._fh.flush()
+        try:
+            self._fh.write(json.dumps(_clean(record), separators=(",", ":")) + "\n")
+            self._fh.flush()
+        except OSError as exc:
+            self.failed = f"{self.path}: cannot write the run log: {exc.strerror or exc}"
+            self._drop()
+            raise LogWriteError(self.failed) from None
         self.lines += 1
+
+    def _drop(self) -> None:
+        fh, self._fh = self._fh, None
+        try:
+            fh.close()  # flushes what the failed write left buffered: may fail the same way
+        except OSError:
+            pass
 
     def header(self, **fields: Any) -> None:
         self.write({"type": "header", **fields})
@@ -96,7 +120,10 @@ class RunLogWriter:
 
     def close(self) -> None:
         if self._fh is not None:
-            self._fh.close()
+            try:
+                self._fh.close()
+            except OSError as exc:
+                self.failed = self.failed or f"{self.path}: cannot write the run log: {exc.strerror or exc}"
             self._fh = None
 
     def __enter__(self) -> "RunLogWriter":
@@ -197,6 +224,11 @@ def read_log(path: str | os.PathLike) -> RunLog:
     reader can index them without checking again. The error names the line: ``FILE:N: ...``, exit 1.
     """
     p = Path(path)
+    from difnav_cli.files import special_file_problem
+
+    problem = special_file_problem(p)  # a FIFO without a writer would block the read forever
+    if problem is not None:
+        raise DifnavError(f"{p}: {problem}, not a run log")
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -210,6 +242,8 @@ def read_log(path: str | os.PathLike) -> RunLog:
     log = RunLog()
     first_names: Any = _UNSET
     first_line = 0
+    header_line = summary_line = last_line = 0
+    last_t: float | None = None
     lines = text.splitlines()
     for n, line in enumerate(lines, 1):
         if not line.strip():
@@ -222,11 +256,27 @@ def read_log(path: str | os.PathLike) -> RunLog:
                 break
             raise DifnavError(f"{p}:{n}: not a run log line (invalid JSON)", exit_code=1) from None
         kind = rec.get("type") if isinstance(rec, dict) else None
+        if kind in ("header", "step") and log.summary is not None:
+            raise DifnavError(f"{p}:{n}: a {kind} after the summary on line {summary_line}: two logs "
+                              "concatenated? (report reads one run)", exit_code=1)
         if kind == "header":
             problem = header_problem(rec)
-            log.header = rec
+            if problem is None and (log.header is not None or log.steps):
+                where = f"the first on line {header_line}" if log.header is not None else f"after steps from line {first_line}"
+                problem = f"a second header ({where}): two logs concatenated? (report reads one run)"
+            log.header, header_line = rec, n
         elif kind == "step":
             problem = step_problem(rec)
+            if problem is None:
+                # Indexes divide by time: a repeated or backward step (steps pasted twice, two runs in
+                # one file) once gave 21,221 mm/s without a word.
+                t = rec["t"]
+                if t < 0:
+                    problem = f"step 't' is {t}, expected a time >= 0 s"
+                elif last_t is not None and t <= last_t:
+                    problem = (f"step 't' is {t} s, not after the previous step's {last_t} s on line {last_line} "
+                               "(steps repeated, or two logs concatenated?)")
+                last_t, last_line = t, n
             if problem is None:
                 names = list(rec["controllers"]) if "controllers" in rec else None
                 if first_names is _UNSET:
@@ -237,7 +287,7 @@ def read_log(path: str | os.PathLike) -> RunLog:
             log.steps.append(rec)
         elif kind == "summary":
             problem = summary_problem(rec)
-            log.summary = rec
+            log.summary, summary_line = rec, n
         else:
             raise DifnavError(f"{p}:{n}: not a run log line (no 'type' header/step/summary)", exit_code=1)
         if problem is not None:

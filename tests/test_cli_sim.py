@@ -26,7 +26,7 @@ def test_tiny_world_reaches_the_goal_and_the_log_is_complete(tmp_path):
     assert res.exit_code == 0, res.output
     assert "outcome: goal" in res.output
     rl = read_log(log)
-    assert rl.header["mode"] == "sim" and rl.header["world"] == TINY
+    assert rl.header["mode"] == "sim" and rl.header["world"] == str(Path(TINY).resolve())  # absolute: report finds it from any folder
     assert rl.summary["outcome"] == "goal"
     last = rl.steps[-1]
     assert last["goal_reached"] and last["command"] == {"v": 0.0, "w": 0.0}

@@ -75,8 +75,9 @@ def _with(**changes):
 
 def test_a_well_formed_step_and_the_optional_fields_left_out_are_accepted(tmp_path):
     # A live log has no clearance; a simulated one may carry a null clearance; neither is an error.
-    log = read_log(_log(tmp_path, {"type": "header"}, STEP, _with(clearance=None),
-                        _with(clearance=..., sonar=...)))
+    # (each step later than the one before: repeated times are refused, issue 13)
+    log = read_log(_log(tmp_path, {"type": "header"}, STEP, _with(t=STEP["t"] + 0.1, clearance=None),
+                        _with(t=STEP["t"] + 0.2, clearance=..., sonar=...)))
     assert len(log.steps) == 3
 
 

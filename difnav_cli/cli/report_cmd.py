@@ -23,6 +23,20 @@ def report_title(name: str, header: dict | None) -> str:
     return f"{name} — {' '.join(parts)}" if parts else name
 
 
+def warn_other_world(given: Path, logged: str | None, log: Path) -> None:
+    """A warning on stderr if ``--world`` is not the file the log was run in: the path would be drawn
+    through another world's walls without a word."""
+    if not logged:
+        return
+    try:
+        same = Path(given).resolve() == Path(logged).resolve()
+    except OSError:
+        same = False
+    if not same:
+        err_console.print(f"difnav: warning: --world {given} is not the world of {log.name} ({logged}): "
+                          "the path is drawn over a world it did not run in", markup=False)
+
+
 def report(
     log: Path = typer.Argument(..., help="A run log written by `difnav sim --log` or `difnav run --log`."),
     plot: Optional[Path] = typer.Option(
@@ -50,6 +64,8 @@ def report(
 
             w = load_world(world_file(world))
         rl = read_log(log)
+        if w is not None:
+            warn_other_world(world, (rl.header or {}).get("world"), log)
         samples = []
         for s in rl.steps:
             x, y, th = s["pose"]

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import check_outputs, cli_errors, err_console, finite, rules_file
+from difnav_cli.cli.common import check_outputs, cli_errors, err_console, finite, load_rules, rules_file
 from difnav_cli.cli.live import LiveView, ideal_figures, summary_table
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
@@ -27,6 +27,11 @@ def _parse_factors(text: str):
     if len(vals) != 5 or not all(math.isfinite(v) and v > 0 for v in vals):
         raise DifnavError(f"--factors expects five positive numbers DIST,ANGLE,VEL,RANGE,DIFF, but got '{text}'")
     return ConversionFactors(*vals)
+
+
+def _ms(value: float) -> str:
+    # no SIP, no latency: "-", not "nan ms"
+    return f"{value:.2f} ms" if math.isfinite(value) else "-"
 
 
 def register(app: typer.Typer) -> None:
@@ -88,11 +93,11 @@ def run(
     """
     from dataclasses import replace
 
-    from difnav_cli.config.rulebase import default_fusion_spec, load_rulebase
+    from difnav_cli.config.rulebase import default_fusion_spec
     from difnav_cli.cycle import ControlCycle
     from difnav_cli.robot.link import RobotLink
     from difnav_cli.robot.session import EXIT_CODES, run_session, to_frame
-    from difnav_cli.runlog import RunLogWriter
+    from difnav_cli.runlog import LogWriteError, RunLogWriter
 
     console = Console(highlight=False)
     with cli_errors():
@@ -105,7 +110,7 @@ def run(
                               f"but got {host_baud}", exit_code=2)
         rules_path = rules_file(rules)
         plot = check_outputs(log, plot, rules_path)
-        rb = load_rulebase(rules_path)
+        rb = load_rules(rules_path)
         navigator, frame, world = None, None, None
         if map_file is not None:
             from difnav_cli.cli.common import world_file
@@ -128,11 +133,16 @@ def run(
     steps, routes, events = [], [], []
     try:
         if writer:
-            writer.header(difnav=__version__, mode="run", rules=str(rules_path), port=robot, baud=baud,
-                          goal=list(g), fusion=rb.fusion.type, max_time=max_time, controllers=list(cycle.names),
-                          map=str(map_file) if map_file else None,
-                          start=[frame.x, frame.y, frame.theta] if frame is not None else None,
-                          navigator=navigator.header() if navigator is not None else None)
+            try:
+                writer.header(difnav=__version__, mode="run", rules=str(Path(rules_path).resolve()), port=robot,
+                              baud=baud, goal=list(g), fusion=rb.fusion.type, max_time=max_time,
+                              controllers=list(cycle.names),
+                              map=str(Path(map_file).resolve()) if map_file else None,
+                              start=[frame.x, frame.y, frame.theta] if frame is not None else None,
+                              navigator=navigator.header() if navigator is not None else None)
+            except LogWriteError as exc:  # before the port is opened: the robot never moved
+                err_console.print(f"difnav: error: {exc} (the robot was not started)", markup=False)
+                raise typer.Exit(exc.exit_code) from None
         with LiveView(console, enabled=not no_live) as view:
             def on_cycle(rec, t, state):
                 # Skipped bytes shown live too (issue 5), after the command went out: no added latency.
@@ -150,29 +160,41 @@ def run(
                         events.extend((pose, e) for e in nav.events)
 
             with cli_errors():
-                result = run_session(link=link, cycle=cycle, goal=g, max_time=max_time, log=writer,
-                                     navigator=navigator, frame=frame,
-                                     on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
+                try:
+                    result = run_session(link=link, cycle=cycle, goal=g, max_time=max_time, log=writer,
+                                         navigator=navigator, frame=frame,
+                                         on_cycle=on_cycle, on_warning=lambda m: err_console.print(f"difnav: warning: {m}"))
+                except DifnavError as exc:  # the port would not open: the log still ends with a summary
+                    if writer:
+                        try:
+                            writer.summary(outcome="not_started", message=str(exc))
+                        except LogWriteError:
+                            pass
+                    raise
         sigterm.finishing()  # the robot is stopped and closed: now the summary and the log's end, uncut
+        st = result.stats
+        med, p99 = result.latency_summary()
+        if writer and result.outcome != "log_failed":
+            try:  # first: a closed stdout must not cost the log its summary record
+                writer.summary(outcome=result.outcome, message=result.message, indexes=result.indexes.as_dict(),
+                               link=st.__dict__, latency_ms={"median": med, "p99": p99})
+            except LogWriteError as exc:
+                result.outcome, result.message = "log_failed", str(exc)
         start = (frame.x, frame.y) if frame is not None else (0.0, 0.0)  # odometry starts at 0 without a map
         console.print(summary_table(result.indexes, result.outcome, title=f"live session on {robot} {result.robot}",
                                     ideal=ideal_figures(math.dist(start, g), rb.robot.v_max),
                                     ideal_note=f"straight line {math.dist(start, g):.2f} m at v_max "
                                                f"{rb.robot.v_max:g} m/s"))
-        st = result.stats
-        med, p99 = result.latency_summary()
         link_table = Table(title="link", header_style="bold")
         for col in ("SIPs", "commands", "bad checksums", "garbage bytes", "bad SIPs", "latency median", "latency p99"):
             link_table.add_column(col, justify="right")
         link_table.add_row(str(st.sips), str(st.commands_sent), str(st.bad_checksums), str(st.garbage_bytes),
-                           str(st.bad_sips), f"{med:.2f} ms", f"{p99:.2f} ms")
+                           str(st.bad_sips), _ms(med), _ms(p99))
         console.print(link_table)
         if result.message:
-            err_console.print(f"difnav: {'error' if result.outcome in ('link_lost', 'no_sonar') else 'note'}: "
-                              f"{result.message}")
-        if writer:
-            writer.summary(outcome=result.outcome, message=result.message, indexes=result.indexes.as_dict(),
-                           link=st.__dict__, latency_ms={"median": med, "p99": p99})
+            err_console.print(f"difnav: {'error' if result.outcome in ('link_lost', 'no_sonar', 'log_failed') else 'note'}: "
+                              f"{result.message}", markup=False)
+        if writer and result.outcome != "log_failed":
             console.print(f"run log: {log} ({writer.lines} lines)")
         if plot is not None and steps:
             with cli_errors():

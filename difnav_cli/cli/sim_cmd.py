@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 
 from difnav_cli import __version__
-from difnav_cli.cli.common import check_outputs, cli_errors, finite, rules_file, world_file
+from difnav_cli.cli.common import check_outputs, cli_errors, err_console, finite, load_rules, rules_file, world_file
 from difnav_cli.cli.live import LiveView, run_summary
 from difnav_cli.errors import DifnavError
 from difnav_cli.signals import StopSignals
@@ -47,8 +47,7 @@ def sim(
     Exit codes: 0 goal reached, 3 collision, 4 time limit, 6 stuck (the navigator's recoveries failed), 7 left
     the map's bounds, 130 Ctrl-C, 143 SIGTERM, 1 invalid files or an unreachable goal, 2 usage/I-O.
     """
-    from difnav_cli.config.rulebase import load_rulebase
-    from difnav_cli.runlog import RunLogWriter
+    from difnav_cli.runlog import LogWriteError, RunLogWriter
     from difnav_cli.sim.runner import EXIT_CODES, Simulation
     from difnav_cli.sim.world import load_runnable_world
 
@@ -60,10 +59,14 @@ def sim(
         rules_path = rules_file(rules)
         world = world_file(world)
         plot = check_outputs(log, plot, world, rules_path)
-        rb = load_rulebase(rules_path)
-        w = load_runnable_world(world, rb.robot.radius, goal=goal, start=start)
+        rb = load_rules(rules_path)
+        # announced before the placement check: its distance transform is the slow part
+        w = load_runnable_world(world, rb.robot.radius, goal=goal, start=start, before_checks=announce_setup)
         overrides = {k: v for k, v in (("range_sigma", range_sigma), ("dropout", dropout),
                                        ("specular_deg", specular_deg)) if v is not None}
+        if overrides and ideal_sonar:
+            err_console.print(f"difnav: note: --ideal-sonar: {', '.join('--' + k.replace('_', '-') for k in overrides)} "
+                              "not applied (the log records the sonar as run)", markup=False)
         if overrides:
             w = replace(w, sonar=replace(w.sonar, **overrides))
         simulation = Simulation.create(w, rb, seed=seed, ideal_sonar=ideal_sonar, max_time=max_time,
@@ -71,34 +74,47 @@ def sim(
                                        use_map=map_ == "world")
         writer = RunLogWriter(log) if log else None
     stop = StopSignals().__enter__()  # first Ctrl-C / SIGTERM ends the run; later ones cannot cut the ending
+    log_error: LogWriteError | None = None
     try:
-        if writer:
-            writer.header(difnav=__version__, mode="sim", rules=str(rules_path), world=str(world), seed=seed,
-                          ideal_sonar=ideal_sonar, sonar_noise=w.sonar.__dict__,
-                          sonar_model=simulation.sonar.resolution(), fusion=fusion or rb.fusion.type, period=simulation.period,
-                          goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
-                          max_time=simulation.max_time, controllers=list(simulation.cycle.names),
-                          navigator=simulation.navigator.header() if simulation.navigator else None)
-        wall0 = time.monotonic()
-        with LiveView(console, enabled=not no_live) as view:
-            try:
-                while not simulation.done:
-                    s = simulation.step()
-                    if writer:
-                        writer.step(s.to_log())
-                    view.update(s.record, s.t, (s.pose.x, s.pose.y, s.pose.theta), force=simulation.done,
-                                nav=s.nav)
-                    if not fast:
-                        lag = wall0 + simulation.t - time.monotonic()
-                        if lag > 0:
-                            time.sleep(lag)
-            except KeyboardInterrupt:
-                simulation.interrupt()
-            stop.finishing()  # the summary, the log's last line and the plot are written whatever is pressed now
+        try:
+            if writer:
+                # What was applied, not what was asked: --ideal-sonar reads without noise whatever the world says.
+                noise = ideal_noise(w.sonar) if ideal_sonar else w.sonar.__dict__
+                writer.header(difnav=__version__, mode="sim", rules=str(Path(rules_path).resolve()),
+                              world=str(Path(world).resolve()), seed=seed, ideal_sonar=ideal_sonar,
+                              sonar_noise=noise, sonar_model=simulation.sonar.resolution(),
+                              fusion=fusion or rb.fusion.type, period=simulation.period,
+                              goal=list(w.goal), start=[w.start.x, w.start.y, w.start.theta],
+                              max_time=simulation.max_time, controllers=list(simulation.cycle.names),
+                              navigator=simulation.navigator.header() if simulation.navigator else None)
+            wall0 = time.monotonic()
+            with LiveView(console, enabled=not no_live) as view:
+                try:
+                    while not simulation.done:
+                        s = simulation.step()
+                        if writer:
+                            writer.step(s.to_log())
+                        view.update(s.record, s.t, (s.pose.x, s.pose.y, s.pose.theta), force=simulation.done,
+                                    nav=s.nav)
+                        if not fast:
+                            lag = wall0 + simulation.t - time.monotonic()
+                            if lag > 0:
+                                time.sleep(lag)
+                except KeyboardInterrupt:
+                    simulation.interrupt()
+                stop.finishing()  # the summary, the log's last line and the plot are written whatever is pressed now
+        except LogWriteError as exc:  # a full disk: end the run here, with its summary, not a traceback
+            stop.finishing()
+            log_error = exc
+            simulation.interrupt()
         result = simulation.result()
+        if writer and log_error is None:
+            try:  # first: a closed stdout must not cost the log its summary record
+                writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
+            except LogWriteError as exc:
+                log_error = exc
         console.print(run_summary(result, w, rb, title=f"{w.name} — seed {seed}"))
-        if writer:
-            writer.summary(outcome=result.outcome, indexes=result.indexes.as_dict())
+        if writer and log_error is None:
             console.print(f"run log: {log} ({writer.lines} lines)")
         if plot is not None:
             with cli_errors():
@@ -113,4 +129,31 @@ def sim(
         stop.__exit__()
         if writer:
             writer.close()
+    if log_error is not None:
+        err_console.print(f"difnav: error: {log_error} (the run stopped at t = {simulation.t:.1f} s; "
+                          f"{writer.lines} lines written)", markup=False)
+        raise typer.Exit(stop.exit_code(log_error.exit_code))
     raise typer.Exit(stop.exit_code(EXIT_CODES[result.outcome]))
+
+
+def ideal_noise(sonar) -> dict:
+    """The world's sonar parameters as ``--ideal-sonar`` applies them: no range noise, no dropouts, no
+    specular loss (90 deg: never)."""
+    noise = dict(sonar.__dict__)
+    for key, value in (("range_sigma", 0.0), ("dropout", 0.0), ("specular_deg", 90.0)):
+        if key in noise:
+            noise[key] = value
+    return noise
+
+
+#: A grid above this many cells takes seconds (and hundreds of MB) to prepare: say so first.
+ANNOUNCE_CELLS = 1_000_000
+
+
+def announce_setup(world) -> None:
+    """One stderr line before a large world's set-up (distance transform, ray table), which once spent
+    ~40 s and 1.3 GB on a 4 M-cell world before the first step without a word."""
+    h, wd = world.grid.shape
+    if h * wd > ANNOUNCE_CELLS:
+        err_console.print(f"difnav: note: preparing a {wd} x {h} grid ({h * wd / 1e6:.1f} M cells): distance "
+                          "transform and sonar ray table first, this can take a while", markup=False)

@@ -35,6 +35,7 @@ C loader's composer cannot be hooked), and a rule base is a few kilobytes, so sp
 from __future__ import annotations
 
 import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -124,10 +125,19 @@ def _diag(path: str, mark, code: str, message: str) -> Diagnostic:
 
 def _read_bytes(path: str | os.PathLike, max_bytes: int) -> bytes:
     p = Path(path)
-    if not p.exists():
-        raise DifnavError(f"{path}: no such file", exit_code=2)
-    if p.is_dir():
+    try:  # not Path.exists(): it raises PermissionError for a file in an unreadable folder
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise DifnavError(f"{path}: no such file", exit_code=2) from None
+    except OSError as exc:
+        raise DifnavError(f"{path}: cannot read: {exc.strerror or exc}", exit_code=2) from None
+    if stat.S_ISDIR(st.st_mode):
         raise DifnavError(f"{path}: is a directory, expected a YAML file", exit_code=2)
+    from difnav_cli.files import special_file_problem
+
+    problem = special_file_problem(p)  # a FIFO without a writer would block here forever
+    if problem is not None:
+        raise DifnavError(f"{path}: {problem}", exit_code=2)
     try:
         size = p.stat().st_size
         if size > max_bytes:

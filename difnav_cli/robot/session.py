@@ -16,11 +16,11 @@ from typing import Callable
 from difnav_cli.cycle import ControlCycle
 from difnav_cli.robot.link import LinkError, LinkStats, RobotLink, RobotState
 from difnav_cli.geometry import Pose
-from difnav_cli.runlog import RunLogWriter, nav_to_log, record_to_log
+from difnav_cli.runlog import LogWriteError, RunLogWriter, nav_to_log, record_to_log
 from difnav_cli.sim.indexes import IndexAccumulator, Indexes
 
 #: Outcomes of a live session and the CLI exit code of each.
-EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "no_sonar": 5, "stuck": 6, "interrupted": 130}
+EXIT_CODES = {"goal": 0, "stall": 3, "timeout": 4, "link_lost": 5, "no_sonar": 5, "stuck": 6, "log_failed": 2, "interrupted": 130}
 
 
 def to_frame(frame: Pose, odo: Pose) -> Pose:
@@ -92,7 +92,9 @@ def run_session(
                             link.send_velocity(0.0, 0.0)
                             warned_stale = True
                             if on_warning:
-                                on_warning(f"no SIP for {link.silence:.1f} s: commanding zero velocity")
+                                # the threshold, not the measured silence: that is 0.5-0.6 s by when the
+                                # 0.1 s read returned, and the warning's text must not depend on it
+                                on_warning(f"no SIP for {stale_after:.1f} s: commanding zero velocity")
                         if max_time is not None and time.monotonic() - t_open >= max_time:
                             outcome = "timeout"
                             break
@@ -150,6 +152,8 @@ def run_session(
                         break
             except LinkError as exc:
                 outcome, message = "link_lost", str(exc)
+            except LogWriteError as exc:  # a full disk: the robot is stopped (the with block), the run ends
+                outcome, message = "log_failed", str(exc)
     except KeyboardInterrupt:
         outcome = "interrupted"
     ident = link.robot_id

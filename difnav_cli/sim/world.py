@@ -34,6 +34,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from difnav_cli.config.diagnostics import ConfigError, Diagnostic
 from difnav_cli.config.reader import Reader, child as child_node
@@ -384,18 +385,22 @@ def navigable(world: World) -> OccupancyGrid:
 
 
 def load_runnable_world(path: str | os.PathLike, radius: float = 0.25, *, goal: str | None = None,
-                        start: str | None = None, need_goal: bool = True) -> World:
+                        start: str | None = None, need_goal: bool = True,
+                        before_checks: Callable[[World], None] | None = None) -> World:
     """``load_world`` plus ``check_placement``: a world a run can start in (ConfigError otherwise).
 
     ``goal`` (a name or "X,Y") and ``start`` ("X,Y,DEG") override the file's (sim/goals.py); a goal so
     chosen, and every goal of a .map world, must be reachable from the start (DifnavError otherwise).
     Otherwise no path search: a world without a way to the goal (a trap) is a legitimate experiment.
-    ``need_goal`` False (the emulator): a .map world without a goal is fine.
+    ``need_goal`` False (the emulator): a .map world without a goal is fine. ``before_checks(world)``
+    runs before the checks (their distance transform takes seconds on a large grid: `sim` says so).
     """
     from difnav_cli.sim.goals import apply_overrides, require_reachable
 
     world = load_world(path)
     world = apply_overrides(world, goal, start, radius, need_goal=need_goal)
+    if before_checks is not None:
+        before_checks(world)
     diags = check_placement(world, radius)
     if diags:
         raise ConfigError(diags)
