@@ -37,4 +37,5 @@ class SonarParams:
 
     min_range: float = param(0.1, unit="m", ge=0.0, doc="shortest range a sonar reports")
     max_range: float = param(5.0, unit="m", gt=0.0, doc="range meaning 'no echo'; longer readings are clamped")
-    hold: int = param(2, unit="samples", ge=1, doc="each sonar's value is the least of its last N readings")
+    hold: int = param(2, unit="samples", ge=1, le=100,
+                      doc="each sonar's value is the least of its last N readings (at most 100: 10 s at 10 Hz)")

@@ -52,6 +52,18 @@ def world_file(given: Path) -> Path:
     return resolve_world(given)
 
 
+def load_rules(path: Path):
+    """The rule base at ``path`` (library errors propagate to ``cli_errors``), its warnings (W108, W112,
+    ...) printed on stderr: a command that runs a rule base shows what ``rules check`` would say."""
+    from difnav_cli.config.rulebase import load_rulebase
+
+    warnings: list = []
+    rb = load_rulebase(path, warnings)
+    for d in warnings:
+        err_console.print(d.format(), markup=False)
+    return rb
+
+
 def stdout_is_terminal() -> bool:
     return sys.stdout.isatty()
 

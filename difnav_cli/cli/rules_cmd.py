@@ -14,7 +14,7 @@ from typing import List, Optional
 
 import typer
 
-from difnav_cli.cli.common import check_format, cli_errors, closing_line, rules_file
+from difnav_cli.cli.common import check_format, cli_errors, closing_line, load_rules, rules_file
 from difnav_cli.config.diagnostics import Diagnostic
 from difnav_cli.errors import DifnavError
 
@@ -81,6 +81,13 @@ def synthetic_ranges(d_min: float, d_l: float, d_r: float, max_range: float) -> 
     return ranges
 
 
+#: Largest |v| (m/s) or |w| (rad/s) ``rules eval --propose`` takes: far beyond any robot, far below
+#: where the information filter's sums overflow.
+MAX_PROPOSAL = 1e3
+#: Most ``rules eval --fuse --steps``: the DIF's memory has long converged by then.
+MAX_STEPS = 100_000
+
+
 def _parse_pair(text: str, what: str, n: int = 2) -> tuple[float, ...]:
     try:
         vals = tuple(float(p) for p in text.split(","))
@@ -144,12 +151,18 @@ def fuse(path: Path, d_min: float, d_l: float, d_r: float, *, proposals: list[st
             if name in given:  # the last would silently win: a slip, not an intent
                 raise DifnavError(f"--propose: {name} given more than once", exit_code=2)
             given[name] = _parse_pair(vw, f"--propose {name}")
+            if any(abs(x) > MAX_PROPOSAL for x in given[name]):  # 1e308 overflowed the filter's sums
+                raise DifnavError(f"--propose {name}: expected V,W within ±{MAX_PROPOSAL:g} (m/s, rad/s), "
+                                  f"but got '{vw}'", exit_code=2)
         missing = [n for n in names if n not in given]
         if missing:
             raise DifnavError(f"--propose: no proposal for {', '.join(missing)} (give NAME=V,W for each)", exit_code=2)
         P = np.array([given[n] for n in names], dtype=float)
-        for _ in range(steps):
-            fr = cycle.fusion.fuse(P, np.array(R))
+        try:
+            for _ in range(steps):
+                fr = cycle.fusion.fuse(P, np.array(R))
+        except (ValueError, FloatingPointError, OverflowError) as exc:  # a last guard: one line, not a traceback
+            raise DifnavError(f"--propose: the fusion could not combine these proposals: {exc}", exit_code=2) from None
         fused = (fr.v, fr.w)
         share_v, share_w, pv, pw = fr.share_v, fr.share_w, fr.prior_share_v, fr.prior_share_w
         props = [tuple(p) for p in P.tolist()]
@@ -310,7 +323,9 @@ def register(app: typer.Typer) -> None:
     def show_cmd(file: Path = typer.Argument(..., help="Rule-base file or built-in name (paper, spec).", show_default=False)) -> None:
         """Show the membership functions and the rule tables, shaped like the paper's Tables 1 and 2."""
         with cli_errors():
-            show(rules_file(file))
+            file = rules_file(file)
+            load_rules(file)  # its warnings (W108, W112, ...) on stderr
+            show(file)
 
     @rules.command("eval")
     def eval_cmd(
@@ -324,7 +339,7 @@ def register(app: typer.Typer) -> None:
         pose: Optional[str] = typer.Option(None, "--pose", help="With --fuse: X,Y,THETA_DEG, robot pose (m, m, deg) for the controllers to propose from; needs --goal.", show_default=False),
         goal: Optional[str] = typer.Option(None, "--goal", help="With --fuse: X,Y, goal (m) for the controllers; needs --pose.", show_default=False),
         # None, not 1: an explicit --steps without --fuse must be told apart to be refused
-        steps: Optional[int] = typer.Option(None, "--steps", min=1, help="With --fuse: fusion steps on the same inputs, default 1 (shows the DIF's memory).", show_default=False),
+        steps: Optional[int] = typer.Option(None, "--steps", min=1, max=MAX_STEPS, help="With --fuse: fusion steps on the same inputs, default 1 (shows the DIF's memory).", show_default=False),
     ) -> None:
         """Evaluate the supervisor on one sonar situation: features, each controller's R, fired rules.
 
@@ -334,6 +349,7 @@ def register(app: typer.Typer) -> None:
             check_format(fmt)
             check_fusion_options(do_fuse, propose, pose, goal, steps)
             file = rules_file(file)
+            load_rules(file)  # its warnings (W108, W112, ...) on stderr
             if do_fuse:
                 result = fuse(file, d_min, d_l, d_r, proposals=propose, pose=pose, goal=goal, steps=steps or 1)
             else:

@@ -98,12 +98,17 @@ def default_fusion_spec(type_name: str) -> FusionSpec:
     return FusionSpec(type_name, fusions.get(type_name).Params())
 
 
-def load_rulebase(path: str | os.PathLike) -> RuleBase:
-    """Load and validate a rule-base file; ConfigError with every diagnostic if it has errors."""
+def load_rulebase(path: str | os.PathLike, warnings: list | None = None) -> RuleBase:
+    """Load and validate a rule-base file; ConfigError with every diagnostic if it has errors.
+
+    ``warnings``, when given, receives the warnings (W1xx Diagnostics) of a valid file, so a command
+    that runs it can show them (they are otherwise only seen by ``rules check``)."""
     reader = Reader.from_file(path)
     rb = parse_rulebase(reader)
     reader.raise_if_errors()
     assert rb is not None
+    if warnings is not None:
+        warnings.extend(d for d in reader.sorted_diagnostics() if d.severity != "error")
     return rb
 
 

@@ -138,12 +138,17 @@ class Faults:
 
     silent_after: stop sending SIPs (commands are still read and logged); garbage_every: before every
     N-th SIP send ``GARBAGE`` and a copy of the SIP with a broken checksum; drop_after: break the link
-    (the server closes the TCP connection or the pty).
+    (the server closes the TCP connection or the pty); duplicate_every: send every N-th SIP twice;
+    delay_every: hold every N-th SIP and the ``delay_periods`` after it back, then send them in one burst
+    (a link that stalls and catches up).
     """
 
     silent_after: float | None = None
     garbage_every: int | None = None
     drop_after: float | None = None
+    duplicate_every: int | None = None
+    delay_every: int | None = None
+    delay_periods: int = 5
 
 
 class EmulatorCore:
@@ -183,6 +188,8 @@ class EmulatorCore:
         self.silent = False          # fault injection: keep reading, send no SIPs
         self.faults = faults
         self.drop_requested = False  # set by Faults.drop_after; the server breaks the link
+        self._delayed: list[bytes] = []  # SIPs held back by Faults.delay_every
+        self._delay_left = 0
         self._open_t = 0.0
         self.sips_sent = 0
         self.limits = limits
@@ -426,7 +433,17 @@ class EmulatorCore:
         if f.garbage_every and self.sips_sent % f.garbage_every == 0:
             broken = bytearray(sip)
             broken[-1] ^= 0x5A
-            return GARBAGE + bytes(broken) + sip
+            sip = GARBAGE + bytes(broken) + sip
+        if f.duplicate_every and self.sips_sent % f.duplicate_every == 0:
+            sip = sip + sip
+        if f.delay_every and self.sips_sent % f.delay_every == 0 and not self._delayed:
+            self._delay_left = f.delay_periods + 1
+        if self._delay_left > 0:
+            self._delayed.append(sip)
+            self._delay_left -= 1
+            if self._delay_left > 0:
+                return b""
+            sip, self._delayed = b"".join(self._delayed), []
         return sip
 
     def _step_body(self) -> tuple[float, float]:

@@ -100,6 +100,21 @@ class RobotState:
     sip: p2os.Sip
 
 
+def url_problem(port: str) -> str | None:
+    """What is wrong with a ``socket://`` or ``rfc2217://`` port name before pyserial sees it (its own
+    messages are internal: "'<=' not supported between 'int' and 'NoneType'"), or None."""
+    scheme, sep, rest = port.partition("://")
+    if not sep or scheme.lower() not in ("socket", "rfc2217"):
+        return None
+    hostport = rest.split("/", 1)[0].split("?", 1)[0]
+    host, colon, num = hostport.rpartition(":")
+    if not colon or not host:
+        return f"expected {scheme}://HOST:PORT (e.g. {scheme}://127.0.0.1:8101), but no port is given"
+    if not num.isdigit() or not 0 < int(num) < 65536:
+        return f"expected {scheme}://HOST:PORT with PORT a number 1-65535, but got '{num}'"
+    return None
+
+
 def _describe_open_error(port: str, exc: BaseException) -> str:
     """One line naming the port and the cause of an open failure."""
     code = getattr(exc, "errno", None)
@@ -201,6 +216,9 @@ class RobotLink:
         """
         import serial  # pyserial; imported here so the codec and tests of it do not need it
 
+        problem = url_problem(self.port)
+        if problem is not None:
+            raise DifnavError(f"cannot open robot port '{self.port}': {problem}", exit_code=2)
         kwargs = {"baudrate": self.baud, "timeout": 0, "write_timeout": 2.0}
         if "://" not in self.port:
             kwargs["exclusive"] = True  # a second client on the same robot port is refused: busy
@@ -358,6 +376,9 @@ class RobotLink:
                     self._drain(min(0.2, self.sync_timeout))
                     break
                 if step == 2:
+                    if not pkt.data:  # a robot names itself; our own SYNC2 coming back does not
+                        raise DifnavError(f"the peer on '{self.port}' sent our handshake packets back unchanged: "
+                                          "an echo server or a loopback, not a P2OS robot", exit_code=2)
                     return p2os.decode_sync2_reply(pkt)
                 step += 1
                 self._write(p2os.command(step))
