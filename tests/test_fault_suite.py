@@ -1,0 +1,58 @@
+"""A fast, deterministic slice of the standing fault suite (benchmarks/faults.py, issue 13).
+
+In-process only (a few seconds): mutated rule bases and worlds through the loaders, random bytes and
+mutated SIPs through the P2OS decoder and the link's SIP handling. Every case must end in a located
+diagnostic or a valid result: no other exception, no hang, no non-finite command. The subprocess
+classes (signals, kill -9, full disk, closed stdout, link faults) run in the full suite; tests/
+test_faults.py holds one case of each.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import random
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def faults():
+    spec = importlib.util.spec_from_file_location("difnav_faults", ROOT / "benchmarks" / "faults.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def _clean(row) -> None:
+    assert row.failures == 0, (row.name, row.tracebacks, row.hangs, row.notes)
+
+
+def test_mutated_rule_bases_end_in_diagnostics_or_run(faults):
+    row = faults.fuzz_rules(150, random.Random(1))
+    _clean(row)
+    assert row.cases == 150 and row.clean > 0 and row.accepted > 0  # both kinds of outcome were reached
+
+
+def test_mutated_worlds_end_in_diagnostics_or_load(faults):
+    row = faults.fuzz_worlds(100, random.Random(2))
+    _clean(row)
+    assert row.cases == 100 and row.clean > 0 and row.accepted > 0
+
+
+def test_random_bytes_and_mutated_sips_never_raise(faults):
+    row = faults.fuzz_decoder(50_000, 1_000, random.Random(3))
+    _clean(row)
+    assert row.cases >= 1_000
+
+
+def test_the_mutations_do_change_the_files(faults):
+    # a mutation that returned its input would make the counts above meaningless
+    rng = random.Random(4)
+    text = (ROOT / "rules" / "paper.yaml").read_text()
+    changed = sum(faults.mutate(text, rng) != text for _ in range(200))
+    assert changed >= 190
