@@ -77,7 +77,10 @@ def resolve(kind: str, given: str | Path) -> Path:
     Raises DifnavError (exit 2) naming the closest built-in when neither exists.
     """
     path = Path(given)
-    if path.exists():
+    try:
+        if path.exists():
+            return path
+    except OSError:  # e.g. a file in a folder it may not search: the loader's E000 names the cause
         return path
     text = str(given)
     files = builtin_files(kind)
