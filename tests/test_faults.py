@@ -556,3 +556,13 @@ def test_compare_out_lists_runs_in_world_strategy_seed_order():
     jobs = make_jobs([OFFICE, TINY], ["dif"], 1, PAPER)
     results, _ = run_jobs(jobs, 2)
     assert [(r.world, r.fusion, r.seed) for r in results] == [(j.world, j.fusion, j.seed) for j in jobs]
+
+
+# -- found by the fault suite: values that pass every bound and overflow at the first cycle ---------
+
+@pytest.mark.parametrize("old, new", [("k_th: 1.0 ", "k_th: 1e308 "), ("radius: 0.25 ", "radius: 1e308 "),
+                                      ("w_max: 1.0 ", "w_max: 1e-308 ")])
+def test_a_rule_base_value_of_1e308_or_1e_minus_308_is_refused(tmp_path, old, new):
+    rules = _rules_with(tmp_path, old, new)
+    res = runner.invoke(app, ["rules", "check", rules])
+    assert res.exit_code == 1 and "error[E006]" in res.stdout and "not a plausible value" in res.stdout, res.output

@@ -249,6 +249,12 @@ class Reader:
             return None
         if math.isinf(value):  # bounds are for finite values; an open shoulder is checked by its owner
             return value
+        if abs(value) > MAX_MAGNITUDE or 0.0 < abs(value) < MIN_MAGNITUDE:
+            # 1e308 as a gain or radius, 1e-308 as a limit, passed every bound and then overflowed the
+            # filter or divided by zero at the first cycle (the fault suite found both)
+            self.error(node, "E006", f"'{where}': {shorten(node.value)} is not a plausible value: expected 0 or "
+                                     f"a magnitude from {MIN_MAGNITUDE:g} to {MAX_MAGNITUDE:g} (SI units)")
+            return None
         return value if self._check_bounds(node, where, value, bounds) else None
 
     def numbers(self, node: Node | None, where: str, *, length: int | None = None,
@@ -317,6 +323,12 @@ class Reader:
 
 
 _MISSING = object()
+
+
+#: Magnitudes a number in a rule base or world may have (SI units: m, s, rad, and products of them):
+#: far beyond any Pioneer-sized quantity, far inside where the filter's sums overflow.
+MAX_MAGNITUDE = 1e6
+MIN_MAGNITUDE = 1e-9
 
 
 def child(node: Node | None, key: str) -> Node | None:
