@@ -23,6 +23,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 AMROFFICE = Path(os.environ.get("DIFNAV_AMROFFICE", ROOT.parent / "shared" / "maps" / "AMROffice.map"))
 AMROFFICE_GOALS = ("room1", "room2", "room4", "Outside", "Far Away")
@@ -34,8 +35,15 @@ def cases(which: str) -> list[tuple[str, str | None]]:
         for name in ("office", "corridor", "l_corridor", "open_room", "short", "u_trap"):
             out.append((str(ROOT / "worlds" / f"{name}.yaml"), None))
     if which in ("building", "all"):
-        for p in sorted((ROOT / "worlds" / "buildings").glob("*")):
-            if p.suffix in (".yaml", ".map"):
+        from bench_buildings import BUILDINGS
+
+        for name in BUILDINGS:
+            p = ROOT / "worlds" / name
+            if p.suffix == ".map":  # a map has no default goal: each of its named goals
+                from difnav_cli.sim.world import load_world
+
+                out += [(str(p), g) for g in load_world(p).goals]
+            else:
                 out.append((str(p), None))
     if which in ("aria", "all") and AMROFFICE.exists():
         out += [(str(AMROFFICE), g) for g in AMROFFICE_GOALS]

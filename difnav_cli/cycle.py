@@ -173,9 +173,12 @@ class ControlCycle:
             command = (0.0, 0.0)
             self.limiter.reset()
         else:
-            v, w = (result.v, result.w) if override is None else override
-            if forward_only and v < 0.0:
-                v = 0.0
+            if override is None:
+                v, w = result.v, result.w
+                if forward_only and v < 0.0:
+                    v = 0.0
+            else:
+                v, w = override
             command = self.limiter.apply(v, w)
         return StepRecord(features=f, names=self.names, proposals=proposals, R=R, fusion=result, command=command,
                           distance_to_goal=distance, goal_reached=reached,

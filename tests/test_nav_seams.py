@@ -10,7 +10,7 @@ import pytest
 
 from difnav_cli.geometry import Pose
 from difnav_cli.robot.session import to_frame
-from test_core_cycle import CORRIDOR, build
+from test_core_cycle import CORRIDOR, FixedSupervisor, build
 
 
 def test_target_steers_the_controllers_but_the_goal_decides_distance():
@@ -45,3 +45,15 @@ def test_to_frame_rotates_then_shifts():
     assert (p.x, p.y) == pytest.approx((2.0 - 0.5, -1.0 + 1.0))
     assert p.theta == pytest.approx(math.pi / 2 + 0.25)
     assert to_frame(start, Pose(0.0, 0.0, 0.0)) == start
+
+
+def test_forward_only_keeps_the_fused_v_at_or_above_zero_but_not_an_override():
+    # point-to-point trusted, a target behind the robot: v = v_max tanh(k rho) cos(pi) < 0
+    trust_p2p = FixedSupervisor(R=(100.0, 0.01, 100.0, 100.0))
+    behind = (-5.0, 0.0)
+    free = build(trust_p2p).step(CORRIDOR, Pose(0.0, 0.0, 0.0), behind)
+    assert free.fused[0] < 0.0 and free.command[0] < 0.0
+    kept = build(trust_p2p).step(CORRIDOR, Pose(0.0, 0.0, 0.0), behind, forward_only=True)
+    assert kept.command[0] == 0.0 and kept.command[1] == free.command[1]
+    backing = build(trust_p2p).step(CORRIDOR, Pose(0.0, 0.0, 0.0), behind, override=(-0.1, 0.0), forward_only=True)
+    assert backing.command[0] == pytest.approx(-0.03)  # a recovery's back-off is not clipped
