@@ -148,13 +148,15 @@ class ControlCycle:
 
     def step(self, ranges: Sequence[float], pose: Pose, goal: tuple[float, float], *,
              target: tuple[float, float] | None = None,
-             override: tuple[float, float] | None = None, forward_only: bool = False) -> StepRecord:
+             override: tuple[float, float] | None = None, forward_only: bool = False,
+             v_cap: float | None = None) -> StepRecord:
         """One cycle: 16 raw ranges (m), odometry pose (m, rad), goal (m) -> StepRecord.
 
         target: the point the controllers steer to (the navigator's sub-goal; default the goal);
         the goal alone decides distance_to_goal and goal_reached. override: a (v m/s, w rad/s) that
         replaces the fused command (the navigator's recovery), still under the limits. forward_only:
         the fused v is kept >= 0 (the navigator's: only a recovery backs off, watching the rear sonars).
+        v_cap: a ceiling (m/s) on the fused v (the navigator's, near obstacles).
         """
         held = self.hold.update(ranges)
         f = extract_features(held, self.sonar.max_range)
@@ -177,6 +179,8 @@ class ControlCycle:
                 v, w = result.v, result.w
                 if forward_only and v < 0.0:
                     v = 0.0
+                if v_cap is not None and v > v_cap:
+                    v = v_cap
             else:
                 v, w = override
             command = self.limiter.apply(v, w)

@@ -167,6 +167,12 @@ navigator:
                           #   projection on the route (pulled back until it is in line of sight)
   replan_period: 1.0      # s, > 0: replan at least this often
   off_route: 0.35         # m, > 0: replan at once when the robot is farther than this from its route
+  forward_only: true       # outside a recovery the fused v is kept >= 0 (the wall-guided controllers' goal
+                          #   handover reverses blind toward a sub-goal behind the robot; only recovery backs off)
+  slow_from: 0.45         # m, >= 0: outside a recovery v is capped in proportion to the least reading of the
+                          #   front half of the ring below this (tighter turns through doors); 0 = off
+  slow_to: 0.15           # m, >= 0: the reading at which the cap reaches slow_floor
+  slow_floor: 0.3         # 1, 0..1: the cap never falls below this fraction of v_max
   learn: true             # learn obstacles the map lacks from the sonar (occupancy grid with decay)
   recover: true           # detect 'no progress' and run the recovery behaviours; off = never stuck
   costmap:

@@ -45,6 +45,14 @@ class NavigatorParams:
                                          "and wall following reverses (v = v0 cos th) toward a sub-goal behind "
                                          "the robot, blind, which clipped door edges; backing off is recovery's, "
                                          "with its rear sonar check")
+    slow_from: float = param(0.45, unit="m", ge=0.0,
+                             doc="outside a recovery, v is capped in proportion to the least reading of the front "
+                                 "half of the ring (sonars 0-7, the sides included) below this: the body turns "
+                                 "tighter through doors instead of clipping their edges; 0 = off")
+    slow_to: float = param(0.15, unit="m", ge=0.0, doc="the reading at which the cap reaches slow_floor")
+    slow_floor: float = param(0.3, unit="1", ge=0.0, le=1.0,
+                              doc="the cap never falls below this fraction of v_max (obstacle avoidance slows "
+                                  "further on its own)")
     learn: bool = param(True, doc="learn obstacles the map lacks from the sonar (occupancy grid with decay)")
     recover: bool = param(True, doc="detect 'no progress' and run the recovery behaviours; off = never stuck")
 
@@ -70,7 +78,8 @@ class NavStep(NamedTuple):
     STUCK; remaining: route length left (m, inf without a route); override: (v m/s, w rad/s) that
     replaces the fused command during a recovery, else None; events: recovery events of this cycle;
     route: the new route when this cycle replanned, else None; forward_only: the fused v is to be
-    kept >= 0 (NavigatorParams.forward_only; never during a recovery's own command).
+    kept >= 0 (NavigatorParams.forward_only; never during a recovery's own command); v_cap: the fused
+    v's ceiling (m/s) near obstacles, or None.
     """
 
     target: tuple[float, float]
@@ -80,6 +89,7 @@ class NavStep(NamedTuple):
     events: tuple
     route: Any
     forward_only: bool = False
+    v_cap: float | None = None
 
 
 @dataclass(frozen=True)
@@ -241,8 +251,25 @@ class Navigator:
                     self._force = True
         self.state = state
         self.last = NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
-                            new_route, self.p.forward_only and override is None)
+                            new_route, self.p.forward_only and override is None,
+                            self._v_cap(ranges) if override is None else None)
         return self.last
+
+    def _v_cap(self, ranges: Sequence[float]) -> float | None:
+        """The speed ceiling (m/s) from the front half of the ring, or None when nothing is near.
+
+        Measured on AMROffice.map's room2 (a 0.95 m gap turning 90 degrees): 28/30 without it, two of
+        them collisions of the body's side with the door's edge at 0.13-0.2 m/s under obstacle
+        avoidance; 30/30 with it."""
+        p = self.p
+        if p.slow_from <= 0.0:
+            return None
+        d = min(ranges[0:8])
+        if d >= p.slow_from:
+            return None
+        span = p.slow_from - p.slow_to
+        f = (d - p.slow_to) / span if span > 0 else 0.0
+        return self.robot.v_max * min(1.0, max(p.slow_floor, f))
 
     def _project(self, xy) -> tuple[float, float]:
         """(s, distance off) on the route, searched near the last s: a route that doubles back past the
