@@ -370,12 +370,16 @@ def _server(faults=None):
     return EmulatorServer(core, transport="tcp", port=0).start()
 
 
-def robot_moving(core, link_kept: bool) -> bool:
+def robot_moving(core, link_kept: bool, firmware: bool = False) -> bool:
     """After the client has gone: is the emulated robot still driven? With the link up to the end the
     client must have sent the shutdown (CLOSE last, last motion zero); a broken link leaves the robot
-    to its watchdog, which the emulator models by coming to rest."""
-    end = time.monotonic() + 3.0
+    to its 2 s watchdog, which the emulator models by coming to rest. ``firmware``: the emulator's
+    server was stopped ('close'), so nothing runs the robot's own firmware: tick its core here, as the
+    robot's controller would go on running without a host."""
+    end = time.monotonic() + 4.0
     while time.monotonic() < end:
+        if firmware:
+            core.tick(time.monotonic())
         if link_kept:
             last = core.last_motion()
             if core.commands and core.commands[-1].name == "CLOSE" and (last is None or last.arg == 0):
@@ -431,7 +435,7 @@ def link_faults(n_each: int, rng: random.Random, tmp: Path) -> Row:
                                "--log", log), timeout=60)
             if _count_cli(row, p):
                 row.clean += 1
-                if robot_moving(srv.core, link_kept=kind not in ("drop", "close")):
+                if robot_moving(srv.core, link_kept=kind not in ("drop", "close"), firmware=kind == "close"):
                     row.moving += 1
                     row.note(f"{kind}: robot moving")
                 _check_log(row, log, want_summary=True)
