@@ -173,6 +173,9 @@ navigator:
                           #   front half of the ring below this (tighter turns through doors); 0 = off
   slow_to: 0.15           # m, >= 0: the reading at which the cap reaches slow_floor
   slow_floor: 0.3         # 1, 0..1: the cap never falls below this fraction of v_max
+  approach_radius: 0.6    # m, >= 0: within this of the goal, in line of sight, the navigator drives the last
+                          #   stretch itself (turn to the goal, then approach_speed); 0 = the controllers to the end
+  approach_speed: 0.12    # m/s, > 0: speed of that final approach
   learn: true             # learn obstacles the map lacks from the sonar (occupancy grid with decay)
   recover: true           # detect 'no progress' and run the recovery behaviours; off = never stuck
   costmap:

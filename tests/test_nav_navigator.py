@@ -109,7 +109,8 @@ def test_sim_plan_logs_routes_sub_goals_and_the_navigator_header(tmp_path):
     rl = read_log(log)
     assert rl.header["navigator"]["map"] == "world" and rl.header["navigator"]["params"]["planner"]
     assert "route" in rl.steps[0] and len(rl.steps[0]["route"]) >= 2
-    assert all(s["nav"]["state"] in ("FOLLOW", "ROTATE", "BACK_OFF", "REPLAN") for s in rl.steps)
+    assert all(s["nav"]["state"] in ("FOLLOW", "APPROACH", "ROTATE", "BACK_OFF", "REPLAN") for s in rl.steps)
+    assert rl.steps[-1]["nav"]["state"] == "APPROACH"  # the last stretch to a goal in sight
     first = rl.steps[0]
     assert first["route"][0] == pytest.approx([1.0, 1.0], abs=0.05)
     assert first["route"][-1] == pytest.approx([5.0, 1.0], abs=0.05)

@@ -53,6 +53,12 @@ class NavigatorParams:
     slow_floor: float = param(0.3, unit="1", ge=0.0, le=1.0,
                               doc="the cap never falls below this fraction of v_max (obstacle avoidance slows "
                                   "further on its own)")
+    approach_radius: float = param(0.6, unit="m", ge=0.0,
+                                   doc="within this of the goal, in line of sight, the navigator drives the last "
+                                       "stretch itself (turn to the goal, then approach_speed): a goal 0.45 m from "
+                                       "a wall was circled under obstacle avoidance, 0.2 m from it but never "
+                                       "within the goal tolerance; 0 = the controllers to the end")
+    approach_speed: float = param(0.12, unit="m/s", gt=0.0, doc="speed of the final approach (at most v_max)")
     learn: bool = param(True, doc="learn obstacles the map lacks from the sonar (occupancy grid with decay)")
     recover: bool = param(True, doc="detect 'no progress' and run the recovery behaviours; off = never stuck")
 
@@ -74,8 +80,8 @@ NAVIGATOR_BLOCKS = {"costmap": CostMapParams, "occupancy": OccupancyParams, "rec
 class NavStep(NamedTuple):
     """What the navigator decided in one cycle.
 
-    target: the sub-goal (x, y) m the controllers steer to; state: FOLLOW, ROTATE, BACK_OFF, REPLAN or
-    STUCK; remaining: route length left (m, inf without a route); override: (v m/s, w rad/s) that
+    target: the sub-goal (x, y) m the controllers steer to; state: FOLLOW, APPROACH (the last stretch,
+    driven by the navigator), ROTATE, BACK_OFF, REPLAN or STUCK; remaining: route length left (m, inf without a route); override: (v m/s, w rad/s) that
     replaces the fused command during a recovery, else None; events: recovery events of this cycle;
     route: the new route when this cycle replanned, else None; forward_only: the fused v is to be
     kept >= 0 (NavigatorParams.forward_only; never during a recovery's own command); v_cap: the fused
@@ -249,11 +255,32 @@ class Navigator:
                     self.learned.mark(ev[1], ev[2], ev[3], t)
                 elif ev[0] == "replan":
                     self._force = True
+        if override is None and state == "FOLLOW":
+            approach = self._approach(pose, ranges)
+            if approach is not None:
+                state, override = "APPROACH", approach
         self.state = state
         self.last = NavStep(target, state, remaining if self.route is not None else math.inf, override, events,
                             new_route, self.p.forward_only and override is None,
                             self._v_cap(ranges) if override is None else None)
         return self.last
+
+    def _approach(self, pose: Pose, ranges: Sequence[float]) -> tuple[float, float] | None:
+        """The final approach's (v m/s, w rad/s), or None when the goal is farther than approach_radius
+        or out of sight. Turns toward the goal in place while it is more than 45 degrees off, then
+        drives at it, slowing in the last 0.1 m, never into a front reading under 0.1 m."""
+        p = self.p
+        dx, dy = self.goal[0] - pose.x, self.goal[1] - pose.y
+        rho = math.hypot(dx, dy)
+        if rho > p.approach_radius or not routes.line_of_sight(self._costmap(), (pose.x, pose.y), self.goal):
+            return None
+        alpha = math.remainder(math.atan2(dy, dx) - pose.theta, 2.0 * math.pi)
+        w_max = self.robot.w_max
+        w = max(-w_max, min(w_max, 1.5 * alpha))
+        if abs(alpha) > math.pi / 4 or min(ranges[2:6]) < 0.1:
+            return 0.0, w
+        v = min(p.approach_speed, self.robot.v_max, rho) * math.cos(alpha)
+        return v, w
 
     def _v_cap(self, ranges: Sequence[float]) -> float | None:
         """The speed ceiling (m/s) from the front half of the ring, or None when nothing is near.
