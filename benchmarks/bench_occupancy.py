@@ -59,24 +59,30 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--cell-size", type=float, default=OccupancyParams.cell_size)
     ap.add_argument("--max-range", type=float, default=OccupancyParams.max_range)
+    ap.add_argument("--map-none", action="store_true", help="no prior: the grid learns every wall too")
     args = ap.parse_args()
     world = load_world(ROOT / "worlds" / "office.yaml")
     rb = load_rulebase(ROOT / "rules" / "paper.yaml")
     steps = record(world, rb, args.seeds)
     g = world.grid
     params = OccupancyParams(cell_size=args.cell_size, max_range=args.max_range)
+    prior = None if args.map_none else g.occ
     occupancy._cone_tables.cache_clear()
     t0 = time.process_time()
-    LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)
+    LearnedGrid(g.shape, g.resolution, g.origin, params, prior)
     build_cold = time.process_time() - t0
     t0 = time.process_time()
-    grid = LearnedGrid(g.shape, g.resolution, g.origin, params, g.occ)  # the cone tables are cached per process
+    grid = LearnedGrid(g.shape, g.resolution, g.origin, params, prior)  # the cone tables are cached per process
     build = time.process_time() - t0
     every = replay(grid, steps)
-    half = replay(LearnedGrid(g.shape, g.resolution, g.origin, replace(params, period=0.2), g.occ), steps)
+    half = replay(LearnedGrid(g.shape, g.resolution, g.origin, replace(params, period=0.2), prior), steps)
     grid.reset()
-    for t, pose, ranges in steps[: len(steps) // 3]:
+    changed, v = 0, grid.version
+    for t, pose, ranges in steps[: len(steps) // 3]:  # the first episode
         grid.update(pose, ranges, t)
+        changed += grid.version != v
+        v = grid.version
+    n_first = len(steps) // 3
     reads = []
     for _ in range(50):
         t0 = time.process_time()
@@ -84,10 +90,11 @@ def main() -> None:
         reads.append(time.process_time() - t0)
     print(f"bench_occupancy: worlds/office.yaml, {args.seeds} episodes, {len(steps)} rings; map "
           f"{g.shape[1]} x {g.shape[0]} cells of {g.resolution:g} m, learned cells {grid.cell:g} m "
-          f"({grid._nx} x {grid._ny}), max_range {params.max_range:g} m")
+          f"({grid._nx} x {grid._ny}), max_range {params.max_range:g} m, {'no map' if prior is None else 'map walls as prior'}")
     print(f"  update, every cycle       {every * 1e6:8.1f} us   (target <= 50: {every * 1e6 / 50:.2f} x)")
     print(f"  update, period 0.2 s      {half * 1e6:8.1f} us per cycle on average")
     print(f"  blocked() (map grid)      {statistics.median(reads) * 1e6:8.1f} us (median)")
+    print(f"  version changed           {changed:8d} of {n_first} updates (a cost map cached on it is rebuilt as often)")
     print(f"  construction              {build * 1e3:8.1f} ms (tables cached), {build_cold * 1e3:.1f} ms cold")
 
 
