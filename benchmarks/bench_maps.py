@@ -3,21 +3,22 @@
 Maps, each measured in its own process (so each peak memory is that map's alone):
   building   a generated 100 m x 100 m building, rooms and corridors, 0.05 m cells (4 M cells)
   office     worlds/office.yaml (the paper's experiment)
-  amroffice  ARIA's AMROffice.map, read from ../shared/maps/ beside the repository when it is there
-             (skipped otherwise), loaded as a world by difnav's .map reader (0.05 m cells); the loop
+  amroffice  ARIA's AMROffice.map (GPL-licensed, not shipped), read from --amroffice PATH or
+             $DIFNAV_AMROFFICE (skipped otherwise), loaded as a world by difnav's .map reader (0.05 m cells); the loop
              drives from the map's home toward a point 10 m north-east of it
 Per map: the sonar's setup (distance transform + surface orientations + model), the peak resident
 memory of the process, the whole simulation loop's steps/s (building, office), the batched read
 (1,000 poses x 16 sonars x 5 rays a call), and the largest error of 10,000 random rays against the
 exact grid ray cast (cast_ray_exact), in cells.
 Usage: python benchmarks/bench_maps.py [--map building|office|amroffice] [--amroffice PATH]
-(no --map: all three; --amroffice: where AMROffice.map is, if not in ../shared/maps/)
+(no --map: all three; --amroffice: where AMROffice.map is, default $DIFNAV_AMROFFICE)
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -35,7 +36,7 @@ from difnav_cli.sim.raycast import cast_ray_exact  # noqa: E402
 from difnav_cli.sim.sonar_model import SonarModel, SonarNoise, describe  # noqa: E402
 
 RES = 0.05
-AMR = ROOT.parent / "shared" / "maps" / "AMROffice.map"
+AMR = Path(os.environ.get("DIFNAV_AMROFFICE", "AMROffice.map"))  # a copy of ARIA's map, if you have one
 #: map: (setup s, peak MB, loop steps/s) targets of issue 11 (None: no target)
 TARGETS = {"building": (3.0, 250.0, 8000.0), "office": (0.3, None, 10000.0), "amroffice": (1.0, 150.0, None)}
 

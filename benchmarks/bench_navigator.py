@@ -7,8 +7,8 @@ Nothing is tuned per world: every case runs the same rule base with the world's 
 
 Usage: python benchmarks/bench_navigator.py [--set shipped|aria|building|all] [--seeds 30] [--jobs 2]
        [--rules rules/navigate.yaml] [--map-none] [--case WORLD[:GOAL] ...]
-The ARIA office map is read from ../shared/maps/AMROffice.map beside the checkout when present (it is
-GPL-licensed and not shipped), or from $DIFNAV_AMROFFICE; its cases are skipped otherwise.
+The ARIA office map is read from $DIFNAV_AMROFFICE when it is set and the file is there (the map is
+GPL-licensed and not shipped); its cases are skipped otherwise.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-AMROFFICE = Path(os.environ.get("DIFNAV_AMROFFICE", ROOT.parent / "shared" / "maps" / "AMROffice.map"))
+AMROFFICE = Path(os.environ.get("DIFNAV_AMROFFICE", "AMROffice.map"))  # a copy of ARIA's map, if you have one
 AMROFFICE_GOALS = ("room1", "room2", "room4", "Outside", "Far Away")
 
 

@@ -79,7 +79,7 @@ class Row:
 
 VALUES = ["0", "-1", "1e308", "-1e308", ".nan", ".inf", "-.inf", "1e-308", "999999999999", "0.0001", "abc",
           "", "[]", "{}", "null", "true", "2", "1000000", "-0", "0x10", "'1'", "[1, 2]", "{a: 1}", "1_000"]
-SPECIALS = ["&a ", "*a", "!!python/object:os.system ", "<<: *a", "? ", "- ", ": ", "\t", "{", "[", "'", '"',
+TRICKY_TOKENS = ["&a ", "*a", "!!python/object:os.system ", "<<: *a", "? ", "- ", ": ", "\t", "{", "[", "'", '"',
             "#", "%YAML 1.1\n", "---\n", "...\n", "|\n", ">\n", "\\", "\x00", "\ufeff", "\u202e"]
 NUMBER = re.compile(r"(?<![\w.])-?\d+(\.\d+)?([eE][-+]?\d+)?")
 
@@ -114,7 +114,7 @@ def mutate(text: str, rng: random.Random) -> str:
                 continue
         elif op == 7:
             pos = rng.randrange(len(text) + 1)
-            text = text[:pos] + rng.choice(SPECIALS) + text[pos:]
+            text = text[:pos] + rng.choice(TRICKY_TOKENS) + text[pos:]
             continue
         elif op == 8:
             text = text[: rng.randrange(len(text) + 1)]

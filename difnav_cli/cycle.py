@@ -1,4 +1,4 @@
-"""One control cycle (SPEC §1): 16 sonar ranges + pose + goal -> a StepRecord with the command.
+"""One control cycle (DESIGN §1): 16 sonar ranges + pose + goal -> a StepRecord with the command.
 
     ranges -> dropout hold -> features -> supervisor R_i -> controllers (v_i, w_i)
            -> fusion (DIF) -> velocity and acceleration limits -> command

@@ -1,4 +1,4 @@
-"""The robot's velocity and acceleration limits applied to the fused command (SPEC §2).
+"""The robot's velocity and acceleration limits applied to the fused command (DESIGN §2).
 
 |v| <= v_max, |w| <= w_max, then |v - v_prev| <= a_v T and |w - w_prev| <= a_w T, where the
 previous values are the last command sent (m/s, rad/s; T the control period in s).

@@ -1,4 +1,4 @@
-"""Robot, sonar and supervisor parameters shared by every stage (SPEC §2, §3, §4).
+"""Robot, sonar and supervisor parameters shared by every stage (DESIGN §2, §3, §4).
 
 Each field is a ``param``: default, unit, documentation and bounds; the rule base's ``robot:`` and
 ``sonar:`` blocks are validated against these fields.
@@ -19,7 +19,7 @@ PIONEER_W_LIMIT = math.radians(300.0)
 
 @dataclass(frozen=True)
 class RobotParams:
-    """Motion limits and body of the robot (SPEC §2)."""
+    """Motion limits and body of the robot (DESIGN §2)."""
 
     v_max: float = param(0.3, unit="m/s", gt=0.0, doc="navigation speed limit |v| (the paper's ideal 0.3 m/s)")
     w_max: float = param(1.0, unit="rad/s", gt=0.0, doc="navigation turn-rate limit |w|")
@@ -33,7 +33,7 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class SonarParams:
-    """Sonar range limits and the dropout hold (SPEC §2, §3)."""
+    """Sonar range limits and the dropout hold (DESIGN §2, §3)."""
 
     min_range: float = param(0.1, unit="m", ge=0.0, doc="shortest range a sonar reports")
     max_range: float = param(5.0, unit="m", gt=0.0, doc="range meaning 'no echo'; longer readings are clamped")

@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=./rulebase.schema.json
 #
-# SPEC-literal baseline: the same rule base as rules/paper.yaml (the paper's Tables 1 and 2, SPEC §4) with
-# every controller and filter choice exactly as SPEC §5 and §6 first wrote them, before the measured
+# The baseline as first written: the same rule base as rules/paper.yaml (the paper's Tables 1 and 2,
+# DESIGN §4) with every controller and filter choice as DESIGN §5 and §6 first give them, before the measured
 # departures recorded in docs/TUNING.md (q = 0.02, v_w = 0.25 m/s, obstacle avoidance on its own sonar
 # and slowing on d_min, wall following at d_ref between two walls, no goal handover).
 # Use it to see what each departure buys:
@@ -11,7 +11,7 @@
 description: >-  # one line for `difnav rules list`
   The same tables with every law as first written, before the departures (a baseline).
 
-# Robot limits and body (SPEC §2). Every key is optional: a missing key takes the default shown.
+# Robot limits and body (DESIGN §2). Every key is optional: a missing key takes the default shown.
 robot:
   v_max: 0.3            # m/s, > 0, at most 1.2 (the Pioneer's own top speed): navigation speed limit |v|
   w_max: 1.0            # rad/s, > 0, at most 5.24 (300 deg/s): navigation turn-rate limit |w|
@@ -21,14 +21,14 @@ robot:
   period: 0.1           # s, > 0: control cycle period T (the P2OS server information packet period)
   goal_tolerance: 0.1   # m, > 0: the goal is reached when the robot is closer than this
 
-# Sonar ring (SPEC §2, §3).
+# Sonar ring (DESIGN §2, §3).
 sonar:
   min_range: 0.1        # m, >= 0: shortest range a sonar reports
   max_range: 5.0        # m, > 0: "no echo" reads this; longer readings are clamped to it. It also fixes
                         #   the inputs' universes: [0, max_range] m and, for side_product, [0, max_range^2] m^2
   hold: 2               # samples, integer >= 1: each sonar's value is the least of its last N readings
 
-# The fuzzy supervisor (SPEC §4): three antecedents, five sets each, singleton consequents.
+# The fuzzy supervisor (DESIGN §4): three antecedents, five sets each, singleton consequents.
 fuzzy:
   conjunction: product  # rule firing strength from its two memberships: product (the default) | min
 
@@ -54,9 +54,9 @@ fuzzy:
         S:  {shape: triangle,  points: [0.3, 0.6, 1.0]}
         M:  {shape: triangle,  points: [0.6, 1.0, 1.5]}
         B:  {shape: triangle,  points: [1.0, 1.5, 2.2]}
-        TB: {shape: trapezoid, points: [1.5, 2.2, .inf, .inf]}   # SPEC's (1.5, 2.2, inf)
+        TB: {shape: trapezoid, points: [1.5, 2.2, .inf, .inf]}   # DESIGN §4's (1.5, 2.2, inf)
     side_product:       # d_l * d_r, product of the two side distances
-      unit: m^2         # the same sets as the distances, breakpoints squared (SPEC §4)
+      unit: m^2         # the same sets as the distances, breakpoints squared (DESIGN §4)
       sets:
         TS: {shape: trapezoid, points: [0.0, 0.0, 0.09, 0.36]}
         S:  {shape: triangle,  points: [0.09, 0.36, 1.0]}
@@ -102,7 +102,7 @@ fuzzy:
         B:    [TB/TB/TS, TB/TB/TS, B/TB/TS,  S/TB/TB,  TS/TB/TB]
         TB:   [TB/TB/TS, TB/TB/TS, B/TB/TS,  S/TB/TB,  TS/TB/TB]
 
-# The four controllers (SPEC §6): instance name -> {type: registered controller type, its parameters}.
+# The four controllers (DESIGN §6): instance name -> {type: registered controller type, its parameters}.
 # Canonical instance names: corridor, point_to_point, obstacle_avoidance, wall_following. Every
 # controller named in a table needs a block here, and every block a table. Missing keys take defaults.
 controllers:
@@ -112,7 +112,7 @@ controllers:
     k_th: 1.0           # 1/s, > 0: heading gain, w = -k_th tanh(th~) - ...
     k_x: 2.0            # 1/m^2, > 0: lateral-offset gain
     goal_radius: 0.0    # m, >= 0: closer than this to the goal, align with the line to the goal instead of the
-                        #   corridor axis and drive to it; 0 = never (SPEC §6 literal). docs/TUNING.md
+                        #   corridor axis and drive to it; 0 = never (DESIGN §6 literal). docs/TUNING.md
   point_to_point:
     type: point_to_point
     k_rho: 3.0          # 1/m, > 0: distance gain, v = v_max tanh(k_rho rho) cos(alpha) (full speed to ~0.5 m)
@@ -127,10 +127,10 @@ controllers:
     min_speed_factor: 0.2  # 1, 0..1: v is scaled by max(min_speed_factor, cos(direction))
     widen: 0            # sonars, integer 0..3, used with free_on range only: a direction is as free as the
                         #   least range over it and this many neighbouring front sonars each side (the body is
-                        #   0.5 m wide); 0 = its own sonar only (SPEC §6 literal: steered through a single free
+                        #   0.5 m wide); 0 = its own sonar only (DESIGN §6 literal: steered through a single free
                         #   beam at the box corner)
     slow_on: d_min      # direction | d_min: the distance that sets the speed, the chosen direction's freeness
-                        #   (see free_on), or d_min (SPEC §6 literal: stalls beside an obstacle not in the way)
+                        #   (see free_on), or d_min (DESIGN §6 literal: stalls beside an obstacle not in the way)
     free_on: range       # range | path: how free a direction is, its widened sonar range (widen above), or the
                         #   body's free travel along it before it meets a front sonar's hit point (catches a
                         #   wall end at +-30 deg in the body's way, which a widened range misses). docs/TUNING.md
@@ -141,22 +141,22 @@ controllers:
   wall_following:
     type: wall_following
     d_ref: 1.5          # m, > 0: distance held from the nearer wall (1.5 m hands over to point-to-point)
-    v_w: 0.25            # m/s, > 0, at most robot.v_max: speed along the wall (SPEC's 0.25 dragged the fused
+    v_w: 0.25            # m/s, > 0, at most robot.v_max: speed along the wall (the first-written 0.25 dragged the fused
                         #   speed to ~0.275 m/s in corridors, where wall following shares the trust). docs/TUNING.md
     k_th: 1.0           # 1/s, > 0: heading gain on tanh(th~)
     k_d: 2.0            # 1/m^2, > 0: distance-error gain
     between_walls: d_ref   # centre | d_ref: with a wall line on both sides, hold min(d_ref, half their spacing)
-                        #   from the nearer (centre), or d_ref (SPEC §6 literal; weaves in a corridor narrower
+                        #   from the nearer (centre), or d_ref (DESIGN §6 literal; weaves in a corridor narrower
                         #   than 2 d_ref as the nearer side flips). docs/TUNING.md
     goal_radius: 0.0    # m, >= 0: closer than this to the goal, align with the line to the goal instead of the
-                        #   wall and drive to it; 0 = never (SPEC §6 literal: a goal 1 m from two walls is
+                        #   wall and drive to it; 0 = never (DESIGN §6 literal: a goal 1 m from two walls is
                         #   circled at d_ref until the time limit). docs/TUNING.md
 
-# Fusion of the four proposals (SPEC §5): type is a registered strategy (dif, the paper's decentralised
-# information filter, or an alternative of SPEC §8); the other keys are that strategy's parameters.
+# Fusion of the four proposals (DESIGN §5): type is a registered strategy (dif, the paper's decentralised
+# information filter, or an alternative of DESIGN §8); the other keys are that strategy's parameters.
 fusion:
   type: dif
-  q_v: 0.02              # v_max^2, > 0: process-noise variance of the v channel's random walk. SPEC §5's 0.02
+  q_v: 0.02              # v_max^2, > 0: process-noise variance of the v channel's random walk. DESIGN §5's 0.02
                         #   (q S = 2 with one TS and three TB: pole 0.27) leaves the all-TB case (pole 0.97,
                         #   ~3 s) coasting on a stale command; 1.0: poles 0.0098 (TS + 3 TB), 0.82 (all TB,
                         #   ~0.5 s). docs/TUNING.md

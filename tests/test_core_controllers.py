@@ -1,4 +1,4 @@
-"""The four controllers (SPEC §6): hand-computed proposals, sign conventions, and closed-loop
+"""The four controllers (DESIGN §6): hand-computed proposals, sign conventions, and closed-loop
 convergence with unicycle kinematics integrated here (ideal corridor / wall: exact axis ranges)."""
 
 from __future__ import annotations
@@ -200,7 +200,7 @@ def test_obstacle_avoidance_free_space_by_hand():
     assert v == pytest.approx(0.3 * math.cos(math.radians(10)))
 
 
-LITERAL = {"widen": 0, "slow_on": "d_min"}  # SPEC §6's law as written
+LITERAL = {"widen": 0, "slow_on": "d_min"}  # DESIGN §6's law as written
 
 
 def test_obstacle_avoidance_blocked_front_by_hand_literal():

@@ -1,4 +1,4 @@
-"""One control cycle (SPEC §1): the record, goal handling, limits, supervisor order, from_rulebase, and a
+"""One control cycle (DESIGN §1): the record, goal handling, limits, supervisor order, from_rulebase, and a
 closed loop down an ideal corridor with the shipped rule base."""
 
 from __future__ import annotations

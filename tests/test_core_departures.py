@@ -1,4 +1,4 @@
-"""Measured departures from SPEC §6's literal laws, each behind a parameter that restores SPEC:
+"""Measured departures from DESIGN §6's literal laws, each behind a parameter that restores it:
 wall following between two walls (``between_walls``) and the goal handover of the wall-guided
 controllers (``goal_radius``). Hand values and closed-loop convergence with exact unicycle motion."""
 
@@ -30,7 +30,7 @@ def test_between_walls_centre_term_is_the_same_whichever_side_is_nearer(d_l, d_r
 
 
 def test_between_walls_literal_pushes_off_the_nearer_wall():
-    # SPEC literal: d~ = 0.8 - 1.5 from the left wall -> w = k_d v d~ = -0.35; flip the sides: +0.35
+    # the first-written law (DESIGN §6): d~ = 0.8 - 1.5 from the left wall -> w = k_d v d~ = -0.35; flip the sides: +0.35
     wf = make("wall_following", between_walls="d_ref")
     w_left = wf.propose(situation(open_features(left=WallEstimate(0.8, 0.0), right=WallEstimate(1.0, 0.0))))[1]
     w_right = wf.propose(situation(open_features(left=WallEstimate(1.0, 0.0), right=WallEstimate(0.8, 0.0))))[1]

@@ -1,4 +1,4 @@
-"""The decentralised information filter (SPEC §5) against closed forms and independent references.
+"""The decentralised information filter (DESIGN §5) against closed forms and independent references.
 
 References written here: a centralised information filter fed all observations at once (matrix
 form, H a column of ones, R diagonal) and a covariance-form Kalman filter.
@@ -196,7 +196,7 @@ def test_constant_inputs_converge_with_the_closed_form_pole(R, q, z):
 
 
 def test_lag_of_constant_inputs_step_by_step():
-    # one controller TS (0.01), three TB (100): q S ~ 2, pole ~ 0.27 (SPEC §5 default)
+    # one controller TS (0.01), three TB (100): q S ~ 2, pole ~ 0.27 (DESIGN §5 default)
     R = (0.01, 100.0, 100.0, 100.0)
     props = ((0.3, 0.5),) + ((0.0, 0.0),) * 3
     S = sum(1.0 / r for r in R)

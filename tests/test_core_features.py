@@ -1,6 +1,6 @@
-"""Sonar ring, dropout hold and features (SPEC §2, §3).
+"""Sonar ring, dropout hold and features (DESIGN §2, §3).
 
-Expected values: the SPEC's pose table by hand, and exact axis ranges of each sonar to a known wall
+Expected values: DESIGN §2's pose table by hand, and exact axis ranges of each sonar to a known wall
 line computed here by ray/line intersection (independent of the estimator's hit-point geometry).
 """
 

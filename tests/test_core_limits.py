@@ -1,4 +1,4 @@
-"""Velocity and acceleration limits (SPEC §2): v_max 0.3 m/s, w_max 1 rad/s, 0.3 m/s^2, 100 deg/s^2, T 0.1 s."""
+"""Velocity and acceleration limits (DESIGN §2): v_max 0.3 m/s, w_max 1 rad/s, 0.3 m/s^2, 100 deg/s^2, T 0.1 s."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The alternative fusion strategies of SPEC §8: closed forms, hand-computed cases and invariants.
+"""The alternative fusion strategies of DESIGN §8: closed forms, hand-computed cases and invariants.
 
 Expected numbers come from the methods' definitions (weighted means, nearest grid points, arg-max over
 hand-derived satisficing sets), never from running the code under test.
@@ -212,7 +212,7 @@ def test_blend_degree_bounds_must_be_ordered():
 
 
 def test_blend_equals_dif_in_the_q_to_infinity_limit():
-    """The ablation's premise (SPEC §5, §8): DIF with q -> infinity is blend with C = 1/R."""
+    """The ablation's premise (DESIGN §5, §8): DIF with q -> infinity is blend with C = 1/R."""
     dif = make("dif", q_v=1e12, q_w=1e12)
     P = np.array([[0.3, 0.2], [0.25, -0.5], [0.1, 0.8], [0.2, 0.0]])
     R = np.array([0.01, 100.0, 1.0, 10.0])

@@ -23,13 +23,13 @@ def test_triangle_hand_values(x, mu):
 
 @pytest.mark.parametrize("x, mu", [(-0.01, 0.0), (0.0, 1.0), (0.3, 1.0), (0.45, 0.5), (0.6, 0.0)])
 def test_trapezoid_with_vertical_left_flank(x, mu):
-    # SPEC's TS (0, 0, 0.3, 0.6): 1 from 0 (included) to 0.3
+    # DESIGN §4's TS (0, 0, 0.3, 0.6): 1 from 0 (included) to 0.3
     assert Trapezoid((0.0, 0.0, 0.3, 0.6)).mu(x) == pytest.approx(mu, abs=1e-15)
 
 
 @pytest.mark.parametrize("x, mu", [(1.5, 0.0), (1.85, 0.5), (2.2, 1.0), (5.0, 1.0), (1e300, 1.0), (INF, 1.0)])
 def test_open_right_shoulder(x, mu):
-    # SPEC's TB (1.5, 2.2, inf), written [1.5, 2.2, .inf, .inf]
+    # DESIGN §4's TB (1.5, 2.2, inf), written [1.5, 2.2, .inf, .inf]
     assert Trapezoid((1.5, 2.2, INF, INF)).mu(x) == pytest.approx(mu, abs=1e-15)
 
 

@@ -1,4 +1,4 @@
-"""The Supervisor on the paper's rule base: hand-computed covariances from Tables 1 and 2 and SPEC §4's
+"""The Supervisor on the paper's rule base: hand-computed covariances from Tables 1 and 2 and DESIGN §4's
 sets, invariants (bounds, partition of unity, batch == scalar), and explain().
 
 Sets (m): TS (0, 0, 0.3, 0.6), S (0.3, 0.6, 1.0), M (0.6, 1.0, 1.5), B (1.0, 1.5, 2.2), TB (1.5, 2.2, inf);

@@ -1,4 +1,4 @@
-"""Table 3 indexes against closed forms (SPEC §7)."""
+"""Table 3 indexes against closed forms (DESIGN §7)."""
 
 import math
 

@@ -1,5 +1,5 @@
 """P2OS codec: the fact sheet's worked packets byte for byte, SIP/CONFIG layouts, odometry unwrap,
-and a decoder that survives any input (shared/p2os.md)."""
+and a decoder that survives any input (docs/P2OS.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""An unknown robot subclass is refused unless --factors gives its conversion factors (p2os.md)."""
+"""An unknown robot subclass is refused unless --factors gives its conversion factors (docs/P2OS.md)."""
 
 from typer.testing import CliRunner
 

@@ -49,6 +49,6 @@ def test_path_cells_stay_in_free_space():
 def test_office_shortest_path_is_plausible():
     w = load_world(WORLDS / "office.yaml")
     d = shortest_path_length(w.grid, (w.start.x, w.start.y), w.goal, 0.25)
-    # SPEC §9: about 15.5 m on a 0.05 m grid with corners cut; the centre line is 17.0 m and the
+    # DESIGN §9: about 15.5 m on a 0.05 m grid with corners cut; the centre line is 17.0 m and the
     # straight line 13.0 m
     assert 15.0 < d < 16.0

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=./world.schema.json
 #
-# The office of the IFAC 2002 paper's experiment (SPEC §9): from (0, 0) heading east to (12 m, 5 m)
+# The office of the IFAC 2002 paper's experiment (DESIGN §9): from (0, 0) heading east to (12 m, 5 m)
 # through a corridor, past an open-plan bay where only one wall is near, around a box, through a
 # junction into a short second corridor, and across a hall to the goal. The corridor centre-line
 # path is 17.0 m (the paper's ideal distance); the shortest collision-free path for the 0.25 m body
@@ -22,7 +22,7 @@ goal: {x: 12.0, y: 5.0}                     # m, m
 #   rect: [x0, y0, x1, y1]      axis-aligned rectangle, x0 < x1, y0 < y1 (m)
 #   segment: [x0, y0, x1, y1]   a wall from end to end, with optional thickness: m (default 0.1)
 #   circle: [x, y, r]           centre and radius (m)
-# These are exactly the rectangles of SPEC §9; do not move them (the path length and the paper's
+# These are exactly the rectangles of DESIGN §9; do not move them (the path length and the paper's
 # comparison depend on them).
 obstacles:
   # Corridor 1, free space x -1..13, y -1..1

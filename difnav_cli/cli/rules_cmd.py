@@ -61,7 +61,7 @@ def evaluate(path: Path, d_min: float, d_l: float, d_r: float) -> dict:
         if math.isnan(v) or v < 0.0:
             raise DifnavError(f"{name}: expected a distance >= 0 m, but got {v}", exit_code=2)
     rb = load_rulebase(path)
-    top = rb.sonar.max_range  # a reading at or beyond the maximum range means "nothing seen" (SPEC §3)
+    top = rb.sonar.max_range  # a reading at or beyond the maximum range means "nothing seen" (DESIGN §3)
     d_min, d_l, d_r = (min(v, top) for v in (d_min, d_l, d_r))
     features = {"d_min": d_min, "side_product": d_l * d_r, "side_min": min(d_l, d_r)}
     sup = Supervisor(rb.fuzzy)

@@ -15,7 +15,7 @@ import typer
 from difnav_cli.config.diagnostics import ConfigError, Diagnostic
 from difnav_cli.errors import DifnavError
 
-ROBOT_RADIUS = 0.25  # m, SPEC §2 (RobotParams.radius default)
+ROBOT_RADIUS = 0.25  # m, DESIGN §2 (RobotParams.radius default)
 
 
 def check(files: List[Path], radius: float = ROBOT_RADIUS, goal: str | None = None, start: str | None = None,

@@ -1,4 +1,4 @@
-"""Corridor-centring controller (SPEC §6)."""
+"""Corridor-centring controller (DESIGN §6)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ class CorridorParams:
     k_x: float = param(2.0, unit="1/m^2", gt=0.0, doc="lateral-offset gain")
     goal_radius: float = param(0.0, unit="m", ge=0.0,
                                doc="closer than this to the goal, align with the line to the goal instead of the "
-                                   "corridor axis (x~ = 0, th~ = -bearing error); 0 = never (SPEC §6 literal)")
+                                   "corridor axis (x~ = 0, th~ = -bearing error); 0 = never (DESIGN §6 literal)")
 
 
 def corridor_law(x_err: float, th_err: float, v_c: float, k_th: float, k_x: float) -> tuple[float, float]:

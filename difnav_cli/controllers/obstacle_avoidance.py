@@ -1,4 +1,4 @@
-"""Obstacle-avoidance controller (SPEC §6): steer to the freest frontal direction, biased to the goal."""
+"""Obstacle-avoidance controller (DESIGN §6): steer to the freest frontal direction, biased to the goal."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ _TAU = 2.0 * math.pi
 
 @dataclass(frozen=True)
 class ObstacleAvoidanceParams:
-    """Obstacle avoidance (SPEC §6): turn gain, the speed law, how directions are scored, the committed side."""
+    """Obstacle avoidance (DESIGN §6): turn gain, the speed law, how directions are scored, the committed side."""
 
     k_w: float = param(1.0, unit="1/s", gt=0.0, doc="turn gain toward the chosen direction: w = k_w * direction")
     d_slow: float = param(0.6, unit="m", gt=0.0, doc="start slowing down below this frontal distance")
@@ -136,7 +136,7 @@ class ObstacleAvoidance(Controller):
     """Pick the front sonar direction maximising min(range, cap) - goal_bias |direction - goal bearing|,
     turn toward it (w = k_w direction) and slow down as the distance ahead shrinks.
 
-    Two measured departures from SPEC §6's literal default, both parameters (``widen: 0`` and
+    Two measured departures from DESIGN §6's literal default, both parameters (``widen: 0`` and
     ``slow_on: d_min`` restore it): in the office world with the noisy cone sonar the literal law
     reached the goal in 0 of 4 seeds: the robot steered at the box corner through a single free
     beam beside it, then stalled with d_min < d_stop because of an obstacle at +-50 deg that was

@@ -1,4 +1,4 @@
-"""Point-to-point controller (SPEC §6): a Lyapunov-stable unicycle law toward the goal."""
+"""Point-to-point controller (DESIGN §6): a Lyapunov-stable unicycle law toward the goal."""
 
 from __future__ import annotations
 

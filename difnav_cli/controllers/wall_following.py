@@ -1,4 +1,4 @@
-"""Wall-following controller (SPEC §6): hold d_ref from the nearer side's wall."""
+"""Wall-following controller (DESIGN §6): hold d_ref from the nearer side's wall."""
 
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ class WallFollowingParams:
     k_d: float = param(2.0, unit="1/m^2", gt=0.0, doc="distance-error gain")
     between_walls: str = param("centre", choices=("centre", "d_ref"),
                                doc="with a wall line on both sides: hold min(d_ref, half their spacing) from the "
-                                   "nearer (centre), or d_ref (SPEC §6 literal: in a corridor narrower than 2 d_ref "
+                                   "nearer (centre), or d_ref (DESIGN §6 literal: in a corridor narrower than 2 d_ref "
                                    "it pushes off each wall in turn as the nearer side flips)")
     goal_radius: float = param(0.0, unit="m", ge=0.0,
                                doc="closer than this to the goal, align with the line to the goal instead of the wall "
-                                   "(d~ = 0, th~ = -bearing error); 0 = never (SPEC §6 literal)")
+                                   "(d~ = 0, th~ = -bearing error); 0 = never (DESIGN §6 literal)")
 
 
 def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th: float, k_d: float) -> tuple[float, float]:
@@ -42,14 +42,14 @@ def wall_following_law(d_err: float, th_err: float, side: int, v_w: float, k_th:
 class WallFollowing(Controller):
     """Follow the nearer estimated wall line at d_ref; with no wall seen keep heading at v_w.
 
-    One measured departure from SPEC §6's literal law, a parameter (``between_walls: d_ref``
+    One measured departure from DESIGN §6's literal law, a parameter (``between_walls: d_ref``
     restores it): with walls on both sides closer than 2 d_ref (the office's 2 m corridors) the
     literal follower cannot reach d_ref from either; as sonar noise flips the nearer side, the
     distance term k_d v d~ flips sign (about +-0.3 rad/s), and the robot weaves. Holding
     min(d_ref, half the spacing) makes that term k_d v (d_l - d_r)/2 whichever side is nearer,
     continuous across the flip: it centres, as the corridor controller does.
 
-    A second, ``goal_radius`` (0 restores SPEC): the supervisor trusts wall following wherever the
+    A second, ``goal_radius`` (0 restores the first-written law): the supervisor trusts wall following wherever the
     nearer side is within about 1.5 m, so a goal 1 m from two walls (open_room) was circled at d_ref
     until the time limit. Within goal_radius of the goal the follower aligns with the line to the
     goal instead of the wall and drives to it.

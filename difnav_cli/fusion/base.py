@@ -54,7 +54,7 @@ class FusionStrategy:
     def fuse(self, proposals: np.ndarray, R: np.ndarray) -> FusionResult:
         """Fuse ``proposals`` (n x 2: v m/s, w rad/s) given unscaled covariances ``R`` (n,).
 
-        The DIF scales R by v_max^2 for the v channel and by w_max^2 for the w channel (SPEC §4).
+        The DIF scales R by v_max^2 for the v channel and by w_max^2 for the w channel (DESIGN §4).
         """
         raise NotImplementedError
 

@@ -1,4 +1,4 @@
-"""Context-dependent blending (Saffiotti, Konolige & Ruspini 1995), SPEC §8.
+"""Context-dependent blending (Saffiotti, Konolige & Ruspini 1995), DESIGN §8.
 
 Reference: A. Saffiotti, K. Konolige, E. H. Ruspini, "A multivalued logic approach to integrating planning
 and control", Artificial Intelligence 76 (1995) 481-526.
@@ -11,7 +11,7 @@ context-weighted mean
 In the paper's architecture the contexts come from the same antecedents as the fuzzy supervisor, whose
 output is R_i, so the context degrees are read off R_i (``context``):
 
-- ``inverse_R`` (default): C_i = 1/R_i. This is the DIF of SPEC §5 with q -> infinity (no memory), i.e.
+- ``inverse_R`` (default): C_i = 1/R_i. This is the DIF of DESIGN §5 with q -> infinity (no memory), i.e.
   the inverse-variance weighted mean; ``dif`` vs ``blend`` isolates what the filter's memory adds.
   The same weights serve v and w because scaling every R_i by v_max^2 (or w_max^2) cancels in the ratio.
 - ``inverse_std``: C_i = 1/sqrt(R_i), a softer blend (the singletons TS..TB span 1e4 in R, 1e2 here).

@@ -1,4 +1,4 @@
-"""DAMN: distributed architecture for mobile navigation, voting over turn commands (Rosenblatt 1997), SPEC §8.
+"""DAMN: distributed architecture for mobile navigation, voting over turn commands (Rosenblatt 1997), DESIGN §8.
 
 Reference: J. K. Rosenblatt, "DAMN: a distributed architecture for mobile navigation", J. Experimental and
 Theoretical Artificial Intelligence 9 (1997) 339-360.

@@ -1,4 +1,4 @@
-"""Decentralised information filter (SPEC §5): local filters per controller, one global filter per channel.
+"""Decentralised information filter (DESIGN §5): local filters per controller, one global filter per channel.
 
 Each channel (v and w) is a scalar random walk x(k) = x(k-1) + noise (variance q, F = 1) observed by
 every controller: z_i = u_i (H = 1) with variance R_i from the fuzzy supervisor. In information form
@@ -32,7 +32,7 @@ class DIFParams:
 
 
 def steady_pole(q: float, S: float) -> float:
-    """Pole a/(a+S) of the fused output's first-order lag for constant inputs (SPEC §5).
+    """Pole a/(a+S) of the fused output's first-order lag for constant inputs (DESIGN §5).
 
     S = sum(1/R_i), q the process variance (same units). The steady prior information a = Y- solves
     a = 1/(1/(a+S) + q), i.e. q a^2 + q S a - S = 0, so a = (S/2)(sqrt(1 + 4/(qS)) - 1).
@@ -87,7 +87,7 @@ class ChannelFilter:
 
 @FUSIONS.register("dif")
 class DIF(FusionStrategy):
-    """Two decentralised information filters, one for v and one for w (SPEC §5).
+    """Two decentralised information filters, one for v and one for w (DESIGN §5).
 
     One LocalFilter per controller (both channels) and one global ChannelFilter per channel.
     Each cycle: the global filters predict; every local filter turns the prediction and its own

@@ -1,4 +1,4 @@
-"""Multiple-objective behaviour coordination (Pirjanian 2000), SPEC §8.
+"""Multiple-objective behaviour coordination (Pirjanian 2000), DESIGN §8.
 
 Reference: P. Pirjanian, "Multiple objective behavior-based control", Robotics and Autonomous Systems 31
 (2000) 53-60 (and his thesis, Aalborg 1998).

@@ -1,4 +1,4 @@
-"""Priority arbitration: winner takes all (subsumption-like), SPEC §8.
+"""Priority arbitration: winner takes all (subsumption-like), DESIGN §8.
 
 Reference: R. A. Brooks, "A robust layered control system for a mobile robot", IEEE J. Robotics and
 Automation 2(1) (1986) 14-23 — the arbitration class of Pirjanian's 2000 survey ("Multiple objective

@@ -1,4 +1,4 @@
-"""AuRA motor schemas: fixed-gain weighted vector sum (Arkin & Balch 1997), SPEC §8.
+"""AuRA motor schemas: fixed-gain weighted vector sum (Arkin & Balch 1997), DESIGN §8.
 
 Reference: R. C. Arkin, T. Balch, "AuRA: principles and practice in review", J. Experimental and
 Theoretical Artificial Intelligence 9 (1997) 175-189.

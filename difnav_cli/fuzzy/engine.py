@@ -1,4 +1,4 @@
-"""Zero-order Takagi-Sugeno pieces: conjunctions and the fuzzy mean (SPEC §4, the paper's eq. 1).
+"""Zero-order Takagi-Sugeno pieces: conjunctions and the fuzzy mean (DESIGN §4, the paper's eq. 1).
 
 A rule "IF x1 is A AND x2 is B THEN y is b" fires with strength beta = T(mu_A(x1), mu_B(x2)), T the
 conjunction (``product``, the default, or ``min``); the output is the fuzzy mean

@@ -5,7 +5,7 @@ A shape is a small class built from its breakpoints (``points``, in the input's 
 - ``triangle`` (a, b, c), a <= b <= c: 0 outside (a, c), 1 at b, linear in between.
 - ``trapezoid`` (a, b, c, d), a <= b <= c <= d: 0 outside (a, d), 1 on [b, c], linear on the flanks.
   Open shoulders are written with YAML's infinity: ``c = d = .inf`` keeps the value 1 for every
-  x >= b, e.g. SPEC's TB (1.5, 2.2, inf) is ``[1.5, 2.2, .inf, .inf]``; ``a = b = -.inf`` likewise
+  x >= b, e.g. DESIGN §4's TB (1.5, 2.2, inf) is ``[1.5, 2.2, .inf, .inf]``; ``a = b = -.inf`` likewise
   to the left. No other breakpoint may be infinite. A vertical flank (a == b or c == d) is
   allowed: the plateau then includes that end, e.g. TS (0, 0, 0.3, 0.6) is 1 at x = 0.
 

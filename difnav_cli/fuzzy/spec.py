@@ -1,7 +1,7 @@
 """The fuzzy part of a rule base as frozen dataclasses (validated by ``config/rulebase.py``).
 
 Units: distance inputs and their breakpoints in m, the side product in m^2; singletons are
-dimensionless covariances (the filters scale them by v_max^2 and w_max^2, SPEC §4).
+dimensionless covariances (the filters scale them by v_max^2 and w_max^2, DESIGN §4).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The fuzzy supervisor: one covariance R_i per controller from three sonar features (SPEC §4).
+"""The fuzzy supervisor: one covariance R_i per controller from three sonar features (DESIGN §4).
 
     Supervisor(fuzzy: FuzzySpec)
       .names                                  controller names, output order (table order)

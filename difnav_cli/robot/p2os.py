@@ -4,7 +4,7 @@ Framing ``FA FB N CMD ARGS... CHK_HI CHK_LO`` (N counts CMD, ARGS and the checks
 packet builders for the commands difnav uses, a streaming ``Decoder`` that never raises, and decoders for
 the SYNC2 reply, the standard SIP (0x32/0x33, with the newer-firmware tail when present) and the CONFIG
 packet (0x20). Everything here is in the robot's raw units; ``ConversionFactors`` and ``OdometryUnwrap``
-turn them into mm, m and rad. The protocol facts are in ``shared/p2os.md``.
+turn them into mm, m and rad. The protocol facts are in ``docs/P2OS.md``.
 """
 
 from __future__ import annotations
@@ -377,7 +377,7 @@ class SipTail:
 
 @dataclass(frozen=True)
 class Sip:
-    """A standard server information packet in raw robot units (see ``shared/p2os.md``).
+    """A standard server information packet in raw robot units (see ``docs/P2OS.md``).
 
     ``xpos``/``ypos`` are the low 15 bits (unwrap with ``OdometryUnwrap``), ``thpos`` is signed
     (4096 units per turn), ``lvel``/``rvel`` are signed wheel speeds (x VelConv -> mm/s),
@@ -614,7 +614,7 @@ class ConversionFactors:
 
 _ANGLE = 2.0 * math.pi / 4096.0
 
-#: Factors by lower-case subclass (``shared/p2os.md``).
+#: Factors by lower-case subclass (``docs/P2OS.md``).
 FACTORS: dict[str, ConversionFactors] = {
     "p2dx": ConversionFactors(0.84, _ANGLE, 1.0, 0.268, 0.0056),
     "p2de": ConversionFactors(0.969, _ANGLE, 1.0, 0.268, 0.0056),

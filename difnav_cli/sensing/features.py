@@ -1,4 +1,4 @@
-"""Features of one held sonar ring (SPEC §3): d_min, d_l, d_r, side product and minimum, wall lines.
+"""Features of one held sonar ring (DESIGN §3): d_min, d_l, d_r, side product and minimum, wall lines.
 
 The two records are NamedTuples: immutable, with attribute access like a frozen dataclass.
 """
@@ -75,7 +75,7 @@ _HALF_PI = 0.5 * math.pi
 # would bend the fitted line; the perpendicular pair reads each sensor's perpendicular distance for
 # walls within the half-cone, and the line through those points still has slope ~ sin(angle).
 def extract_features(held: Sequence[float], max_range: float) -> Features:
-    """Features of 16 held ranges (m, already clamped to ``max_range``; SPEC §3).
+    """Features of 16 held ranges (m, already clamped to ``max_range``; DESIGN §3).
 
     A reading at or beyond ``max_range`` means "nothing seen": a side's wall line is estimated only
     when both of its perpendicular sonars (left 0 and 15, right 7 and 8) see something.

@@ -1,4 +1,4 @@
-"""Pioneer 2-DX sonar ring geometry and the dropout hold (SPEC §2, §3).
+"""Pioneer 2-DX sonar ring geometry and the dropout hold (DESIGN §2, §3).
 
 Poses are in the robot frame: x forward, y left (m), heading CCW from the robot's x axis (rad),
 relative to the centre of rotation. Sonar i is ``SONAR_POSES[i]``.
@@ -36,7 +36,7 @@ RIGHT_PAIR = (7, 8)
 
 
 class SonarHold:
-    """Dropout hold: each sonar's value is the least of its last ``hold`` readings (SPEC §3).
+    """Dropout hold: each sonar's value is the least of its last ``hold`` readings (DESIGN §3).
 
     Readings at or beyond ``max_range`` (and NaN) mean "nothing seen" and are clamped to ``max_range``,
     so a single spurious no-echo reading next to a wall is masked by the previous one.

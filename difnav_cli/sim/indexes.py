@@ -1,4 +1,4 @@
-"""The paper's performance indexes (Table 3, after Pirjanian 2000; SPEC §7).
+"""The paper's performance indexes (Table 3, after Pirjanian 2000; DESIGN §7).
 
 Computed from samples k = 0..N taken every control period: pose (m, rad), the sonar ranges used
 (m) and, in simulation, the true clearance between the robot body and the nearest obstacle (m).
@@ -13,7 +13,7 @@ from typing import Iterable, Sequence
 
 from difnav_cli.geometry import wrap_angle
 
-#: The sonars the paper's robot used (SPEC §2): the eight front ones and the two rear side ones.
+#: The sonars the paper's robot used (DESIGN §2): the eight front ones and the two rear side ones.
 USED_SONARS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 15)
 
 #: Table 3 of the paper: obtained value and ideal value of each index.

@@ -1,4 +1,4 @@
-"""Unicycle robot body with acceleration limits, and simulated odometry with optional drift (SPEC §2).
+"""Unicycle robot body with acceleration limits, and simulated odometry with optional drift (DESIGN §2).
 
 x' = v cos(theta), y' = v sin(theta), theta' = w. A run at constant (v, w) follows the closed-form
 circle exactly; while the speeds ramp (a_v, a_w) toward the command, each substep takes the exact

@@ -1,11 +1,11 @@
-"""Shortest collision-free path length for a disc robot on the occupancy grid (worlds check, SPEC §9).
+"""Shortest collision-free path length for a disc robot on the occupancy grid (worlds check, DESIGN §9).
 
 The free space is the set of cells whose centre is at least ``radius`` from every obstacle (the grid
 dilated by the radius through its distance transform). A* over the 8-connected cell graph (steps of
 res and sqrt(2) res, octile heuristic: admissible, so the Dijkstra optimum) finds the route; its
 corners are then cut by string pulling (a waypoint is dropped while the straight segment that skips
 it stays in free space), which removes the 8-connected zigzag (up to 8% too long) and gives the
-any-angle length SPEC §9 quotes (about 15.5 m for the office).
+any-angle length DESIGN §9 quotes (about 15.5 m for the office).
 """
 
 from __future__ import annotations

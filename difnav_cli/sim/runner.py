@@ -1,6 +1,6 @@
 """One simulated episode: world + rule base -> control cycles until goal, collision or time limit.
 
-The loop per control period T (SPEC §1): the sonar model reads the ring at the true pose, the
+The loop per control period T (DESIGN §1): the sonar model reads the ring at the true pose, the
 control cycle turns ranges + odometry pose + goal into a command, the robot body integrates it with
 its acceleration limits, and the grid's clearance decides collision. ``Simulation`` exposes one
 ``step()`` so the CLI can pace, draw and stop it; ``run_episode`` runs it to the end (compare,

@@ -1,4 +1,4 @@
-"""Simulated Pioneer sonar ring: 16 cones of rays cast on the grid, with noise (SPEC §2, issues 4, 11).
+"""Simulated Pioneer sonar ring: 16 cones of rays cast on the grid, with noise (DESIGN §2, issues 4, 11).
 
 Each sonar's cone (``cone_deg`` wide, 30 deg by default) is sampled by ``rays`` rays at the centres of
 equal sub-cones (5 rays: -12, -6, 0, 6, 12 deg). A ray meeting a surface more than
