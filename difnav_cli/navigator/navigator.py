@@ -162,25 +162,30 @@ class Navigator:
             return self.prior
         return self.prior | self.learned.blocked()
 
-    def _costmap(self) -> CostMap:
-        """The cost map of the map and what has been learned, brought up to date incrementally."""
+    def _costmap(self, refresh: bool = False) -> CostMap:
+        """The cost map of the map and what has been learned. ``refresh``: bring the learned cells in
+        (incrementally); the planner asks for that, the carrot's line of sight takes the map as it was
+        at the last plan (at most replan_period old). Refreshing on every change of the learned grid
+        cost 11 ms a cycle without a map, where it changes on almost every update."""
         version = self.learned.version if self.p.learn else 0
         if self.costmap is None:
             g = self.geometry
             self.costmap = CostMap.build(self._blocked(), g.resolution, g.origin, self.robot.radius,
                                          self.spec.costmap)
-        elif version != self._learned_version:
+        elif refresh and version != self._learned_version:
             self.costmap.update_blocked(self._blocked())
+        else:
+            return self.costmap
         self._learned_version = version
         return self.costmap
 
     def plan(self, xy: tuple[float, float]):
         """Plan a route from ``xy`` to the goal on the current knowledge; None when there is none."""
-        r = self.planner.plan(self._costmap(), xy, self.goal)
+        r = self.planner.plan(self._costmap(refresh=True), xy, self.goal)
         if r is None and self.p.learn and self.learned.version > 0:
             # learned obstacles may close the only way (a person who stood in a door): forget them, retry
             self.learned.reset()
-            r = self.planner.plan(self._costmap(), xy, self.goal)
+            r = self.planner.plan(self._costmap(refresh=True), xy, self.goal)
         return r
 
     def _needs_replan(self, t: float, off: float) -> bool:
@@ -190,9 +195,15 @@ class Navigator:
             return True
         if off > self.p.off_route:
             return True
-        if self.p.learn and self.learned.version != self._learned_version:
-            # a learned obstacle appeared: replan only if it cuts the route ahead
-            return routes.blocked_ahead(self.route, self._costmap(), self._s)
+        if self.p.learn:
+            new = self.learned.take_new_blocked()
+            if len(new):
+                # a learned obstacle appeared: replan now if it lies in the lethal band of the route ahead
+                ahead = self.route.points[self.route.s >= self._s]
+                if len(ahead):
+                    reach = self.robot.radius + self.spec.costmap.inflation + self.learned.cell
+                    d2 = ((new[:, None, :] - ahead[None, :, :]) ** 2).sum(axis=2)
+                    return bool(d2.min() < reach * reach)
         return False
 
     def header(self) -> dict:
