@@ -150,3 +150,19 @@ def test_run_with_a_map_reaches_a_named_goal_round_the_wall_against_the_emulator
 def test_run_start_without_map_is_a_usage_error():
     r = runner.invoke(app, ["run", "--robot", "socket://127.0.0.1:1", "--goal", "1,0", "--start", "0,0,0"])
     assert r.exit_code == 2 and "--start needs --world" in r.output
+
+
+def test_the_emulator_stops_the_body_at_a_forbidden_line_the_sonar_cannot_see(tmp_path):
+    from difnav_cli.robot.emulator import SimBody
+
+    m = tmp_path / "forbidden.map"
+    m.write_text("2D-Map\nMinPos: 0 0\nMaxPos: 6000 4000\nNumLines: 4\n"
+                 'Cairn: RobotHome 1000 2000 0 "" ICON "Home"\n'
+                 'Cairn: ForbiddenLine 3000 0 0 "" ICON "" 3000 0 3000 4000\n'
+                 "LINES\n0 0 6000 0\n6000 0 6000 4000\n6000 4000 0 4000\n0 4000 0 0\nDATA\n")
+    body = SimBody(load_world(m))
+    # the sonar sees through the line: the front sonars (3, 4 at +-10 deg) read the east wall 5 m away
+    assert min(body.read_sonar()[3:5]) > 3.5
+    for _ in range(200):  # 0.3 m/s east for 20 s: 6 m, through x = 3 m if nothing stopped it
+        body.step(0.3, 0.0, 0.1)
+    assert body.true_pose.x < 3.0 - 0.25 + 0.02 and body.collisions > 0

@@ -779,7 +779,9 @@ class SimBody:
         from difnav_cli.sim.sonar_model import SonarModel
 
         self._robot = robot or RobotParams()
-        self._make_body = lambda pose: RobotBody(pose, self._robot, grid=world.grid)
+        # the body may not cross what is blocked (walls, and a map's forbidden lines and areas, which
+        # the sonar does not see), as in the simulator
+        self._make_body = lambda pose: RobotBody(pose, self._robot, grid=world.blocked)
         self.world = world
         self._body = self._make_body(world.start)
         self._sonar = SonarModel(world.grid, world.sonar, np.random.default_rng(seed),
@@ -807,7 +809,7 @@ class SimBody:
     def clearance(self) -> float:
         """Distance (m) from the body's edge to the nearest obstacle at the true pose."""
         p = self._body.pose
-        return float(self.world.grid.clearance(p.x, p.y)) - self._robot.radius
+        return float(self.world.blocked.clearance(p.x, p.y)) - self._robot.radius
 
     def step(self, v: float, w: float, dt: float) -> Pose:
         prev = self._body.pose
