@@ -133,6 +133,11 @@ controllers:
                         #   body's free travel along it before it meets a front sonar's hit point (catches a
                         #   wall end at +-30 deg in the body's way, which a widened range misses). docs/TUNING.md
     path_margin: 0.05   # m, >= 0: free_on path takes the body as a disc of radius robot.radius + path_margin
+    commit: true        # true | false: keep turning to the side chosen last while the front is blocked (d_min <
+                        #   commit_clear) unless the other side scores commit_margin more; ends the +-10 deg stall.
+                        #   Off in paper.yaml (the paper's run, bit for bit); on here: the 1,440 runs of the
+                        #   navigator's acceptance (shipped worlds 180, AMROffice 150, buildings 1,110) all reach
+                        #   their goals with it, as without it
   wall_following:
     type: wall_following
     d_ref: 1.5          # m, > 0: distance held from the nearer wall (1.5 m hands over to point-to-point)
