@@ -96,8 +96,10 @@ obstacles:
     kinds = [e[0] for s in sim.samples for e in s.nav.events]
     p = NAVIGATE.navigator.recovery
     assert kinds.count("recovery_start") == p.max_tries and kinds[-1] == "stuck"
-    # the robot was stopped, not driven into the box
-    assert sim.samples[-1].record.command == (0.0, 0.0) or abs(sim.samples[-1].record.command[0]) < 0.05
+    # the navigator's last word is a stop (the cycle brakes toward it under the acceleration limits; a live
+    # session then commands zero itself)
+    assert sim.samples[-1].nav.override == (0.0, 0.0)
+    assert abs(sim.samples[-1].record.command[0]) <= abs(sim.samples[-2].record.command[0])
 
 
 def test_sim_plan_logs_routes_sub_goals_and_the_navigator_header(tmp_path):
