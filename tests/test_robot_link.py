@@ -365,6 +365,9 @@ def test_a_signal_during_the_stop_sequence_waits_for_its_end(server, sig):
         raise KeyboardInterrupt("terminated")
 
     old_term = signal.signal(signal.SIGTERM, terminated)  # what `difnav run` installs for SIGTERM
+    # Python's own Ctrl-C handler, whatever this process inherited: started in the background by a
+    # non-interactive shell it inherits SIGINT ignored, and there is nothing to defer
+    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         link = link_to(server)
         link.open()
@@ -390,3 +393,4 @@ def test_a_signal_during_the_stop_sequence_waits_for_its_end(server, sig):
         assert signal.getsignal(signal.SIGTERM) is terminated
     finally:
         signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
