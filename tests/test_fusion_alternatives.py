@@ -37,8 +37,10 @@ def make(name, names=NAMES4, **overrides):
 @st.composite
 def situations(draw, n_min=1, n_max=4):
     n = draw(st.integers(n_min, n_max))
-    v = draw(st.lists(st.floats(-0.1, 0.3), min_size=n, max_size=n))
-    w = draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n))
+    # no subnormals: the test's own hull (cross products of them underflow to 0) dropped a vertex of a
+    # proposal set holding -4.9e-324 and called a point inside the triangle outside it
+    v = draw(st.lists(st.floats(-0.1, 0.3, allow_subnormal=False), min_size=n, max_size=n))
+    w = draw(st.lists(st.floats(-1.0, 1.0, allow_subnormal=False), min_size=n, max_size=n))
     log_r = draw(st.lists(st.floats(-2.0, 2.0), min_size=n, max_size=n))
     return np.column_stack([v, w]), 10.0 ** np.asarray(log_r)
 
