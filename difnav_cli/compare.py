@@ -28,6 +28,9 @@ class Job:
     keep_path: bool = False
     goal: str | None = None  # --goal NAME|X,Y (sim/goals.py), applied to the loaded world
     start: str | None = None  # --start X,Y,DEG
+    #: The rule base's YAML text, when it is not the file at ``rules`` (a tuning trial's edited copy;
+    #: ``rules`` then only names it in diagnostics). Text, so that a cluster node needs no shared file.
+    rules_text: str | None = None
 
 
 @dataclass(frozen=True)
@@ -51,17 +54,17 @@ def _world(path: str, goal: str | None = None, start: str | None = None):
 
 
 @lru_cache(maxsize=4)
-def _rules(path: str):
-    from difnav_cli.config.rulebase import load_rulebase
+def _rules(path: str, text: str | None = None):
+    from difnav_cli.config.rulebase import load_rulebase, load_rulebase_text
 
-    return load_rulebase(path)
+    return load_rulebase(path) if text is None else load_rulebase_text(text, path)
 
 
 def run_job(job: Job) -> RunResult:
     """One episode (runs in a worker process)."""
     from difnav_cli.sim.runner import run_episode
 
-    res = run_episode(_world(job.world, job.goal, job.start), _rules(job.rules), seed=job.seed, fusion=job.fusion,
+    res = run_episode(_world(job.world, job.goal, job.start), _rules(job.rules, job.rules_text), seed=job.seed, fusion=job.fusion,
                       keep_samples=job.keep_path)
     path = tuple((round(s.pose.x, 3), round(s.pose.y, 3)) for s in res.samples[::5]) if job.keep_path else ()
     return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path, job.goal)

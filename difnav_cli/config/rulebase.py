@@ -112,6 +112,20 @@ def load_rulebase(path: str | os.PathLike, warnings: list | None = None) -> Rule
     return rb
 
 
+def load_rulebase_text(text: str, path: str = "<string>", warnings: list | None = None) -> RuleBase:
+    """``load_rulebase`` on YAML text; ``path`` names it in diagnostics (a tuning trial's rule base is
+    the input file with some values changed, and reaches a worker process or cluster node as text)."""
+    from difnav_cli.config.yamlnodes import load_yaml_text
+
+    reader = Reader(load_yaml_text(text, path))
+    rb = parse_rulebase(reader)
+    reader.raise_if_errors()
+    assert rb is not None
+    if warnings is not None:
+        warnings.extend(d for d in reader.sorted_diagnostics() if d.severity != "error")
+    return rb
+
+
 def parse_rulebase(reader: Reader) -> RuleBase | None:
     """Walk the reader's document; record diagnostics; return the RuleBase when there is no error."""
     top = reader.mapping(reader.root, "", required=("fuzzy", "controllers", "fusion"), optional=("description", "robot", "sonar", "navigator"))
