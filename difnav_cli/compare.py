@@ -1,16 +1,17 @@
 """Run every world x fusion strategy x seed in worker processes and aggregate the paper's indexes.
 
 Library half of ``difnav compare``: pure data in and out, so tests call it directly. Each job is one
-episode with ``keep_samples`` off; a worker caches the parsed worlds and rule base it has seen.
+episode with ``keep_samples`` off; a worker caches the parsed worlds and rule base it has seen. Where the
+jobs run (this process, a local pool, a Dask cluster) is ``executors``' business.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -31,6 +32,9 @@ class Job:
     #: The rule base's YAML text, when it is not the file at ``rules`` (a tuning trial's edited copy;
     #: ``rules`` then only names it in diagnostics). Text, so that a cluster node needs no shared file.
     rules_text: str | None = None
+    #: The built-in's name when ``world`` is a built-in (``office``): a cluster node whose difnav is
+    #: installed elsewhere has no file at ``world`` and loads its own copy of that built-in.
+    builtin_world: str | None = None
 
 
 @dataclass(frozen=True)
@@ -60,46 +64,38 @@ def _rules(path: str, text: str | None = None):
     return load_rulebase(path) if text is None else load_rulebase_text(text, path)
 
 
+def _world_here(job: Job) -> str:
+    """The job's world file on this machine: its path, or for a built-in that is not there (a cluster
+    node with difnav installed in another folder) this machine's built-in of that name."""
+    if job.builtin_world is None or os.path.exists(job.world):
+        return job.world
+    from difnav_cli.builtins import resolve_world
+
+    return str(resolve_world(job.builtin_world))
+
+
+def _builtin_name(world: str) -> str | None:
+    from difnav_cli.builtins import builtin_dir
+
+    path = Path(world).resolve()
+    return path.name if path.parent == builtin_dir("worlds").resolve() else None
+
+
 def run_job(job: Job) -> RunResult:
     """One episode (runs in a worker process)."""
     from difnav_cli.sim.runner import run_episode
 
-    res = run_episode(_world(job.world, job.goal, job.start), _rules(job.rules, job.rules_text), seed=job.seed, fusion=job.fusion,
-                      keep_samples=job.keep_path)
+    res = run_episode(_world(_world_here(job), job.goal, job.start), _rules(job.rules, job.rules_text), seed=job.seed,
+                      fusion=job.fusion, keep_samples=job.keep_path)
     path = tuple((round(s.pose.x, 3), round(s.pose.y, 3)) for s in res.samples[::5]) if job.keep_path else ()
     return RunResult(job.world, job.fusion, job.seed, res.outcome, res.indexes.as_dict(), path, job.goal)
 
 
 def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,
               goal: str | None = None, start: str | None = None) -> list[Job]:
-    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start)
+    builtin = {w: _builtin_name(w) for w in worlds}
+    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start, builtin_world=builtin[w])
             for w in worlds for f in fusions for s in range(seeds)]
-
-
-def _worker_init() -> None:
-    """In each worker: signals are the main process's business (it stops the workers itself, so Ctrl-C
-    to the process group prints no traceback per worker), and a worker dies with the main process (a
-    kill -9 of ``difnav compare`` must not leave workers holding its output pipe)."""
-    import signal
-
-    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(s, signal.SIG_IGN)
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG (Linux)
-    except (OSError, AttributeError):
-        pass  # not Linux: the pool's own shutdown is all there is
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    # Cancelled futures do not stop a running episode; without this, shutdown (and interpreter exit)
-    # waits for every worker to finish its current run, and a second signal orphans them.
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        try:
-            proc.kill()
-        except (OSError, ValueError, AttributeError):
-            pass
 
 
 def job_order(jobs: Sequence[Job]) -> Callable[[RunResult], int]:
@@ -108,58 +104,33 @@ def job_order(jobs: Sequence[Job]) -> Callable[[RunResult], int]:
     return lambda r: place.get((r.world, r.fusion, r.seed), len(place))
 
 
-def run_jobs(jobs: Sequence[Job], workers: int,
-             on_done: Callable[[RunResult], None] | None = None) -> tuple[list[RunResult], bool]:
-    """Run ``jobs`` on ``workers`` processes (1 = in this process; never more than there are jobs).
+def run_jobs(jobs: Sequence[Job], workers: int, on_done: Callable[[RunResult], None] | None = None,
+             scheduler: str | None = None) -> tuple[list[RunResult], bool]:
+    """Run ``jobs`` on ``workers`` processes (1 = in this process; never more than there are jobs), or on
+    the Dask cluster whose scheduler is at ``scheduler`` (``tcp://HOST:8786``; ``workers`` is then unused).
 
     Returns (results finished, in the order of ``jobs``; interrupted). Ctrl-C (KeyboardInterrupt, and
     ``signals.Terminated`` for SIGTERM) stops early, stops the workers and keeps what finished.
+    DifnavError when the scheduler cannot be reached or a job fails on the cluster.
     """
-    from difnav_cli.signals import deferred_interrupts
+    from difnav_cli.executors import open_executor
 
     results: list[RunResult] = []
-    workers = max(1, min(workers, len(jobs)))
-
-    def done(r: RunResult) -> None:
-        results.append(r)
-        if on_done:
-            on_done(r)
-
-    def ordered() -> list[RunResult]:
-        return sorted(results, key=job_order(jobs))
-
-    if workers <= 1:
-        try:
-            for job in jobs:
-                done(run_job(job))
-        except KeyboardInterrupt:
-            return ordered(), True
-        return ordered(), False
     interrupted = False
-    pool = None
+    executor = None
     try:
-        it = iter(jobs)
-        # The workers are forked on the first submit: with signals held, none can land in a worker
-        # before _worker_init ignores them (a held one reaches this process afterwards).
-        with deferred_interrupts():
-            pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
-            # A bounded queue, so Ctrl-C does not leave hundreds of queued episodes to drain.
-            pending = {pool.submit(run_job, j) for _, j in zip(range(workers * 3), it)}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                done(fut.result())
-                nxt = next(it, None)
-                if nxt is not None:
-                    pending.add(pool.submit(run_job, nxt))
+        executor = open_executor(max(1, min(workers, len(jobs))), scheduler)
+        with contextlib.closing(executor.imap_unordered(run_job, jobs)) as done:
+            for _, r in done:
+                results.append(r)
+                if on_done:
+                    on_done(r)
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if pool is not None:
-            if interrupted:
-                _stop_workers(pool)
-            pool.shutdown(wait=True, cancel_futures=True)
-    return ordered(), interrupted
+        if executor is not None:
+            executor.close(interrupted=interrupted)
+    return sorted(results, key=job_order(jobs)), interrupted
 
 
 def _mean_std(values: list[float]) -> tuple[float, float]:

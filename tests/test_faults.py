@@ -353,15 +353,16 @@ def test_sim_into_a_closed_pipe_ends_cleanly_with_the_logs_summary(tmp_path):
 
 def test_compare_never_starts_more_workers_than_runs(monkeypatch):
     import difnav_cli.compare as compare
+    import difnav_cli.executors as executors
 
     asked: list[int] = []
-    real = compare.ProcessPoolExecutor
+    real = executors.ProcessPoolExecutor
 
     def recording(max_workers, **kw):
         asked.append(max_workers)
         return real(max_workers=max_workers, **kw)
 
-    monkeypatch.setattr(compare, "ProcessPoolExecutor", recording)
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", recording)
     jobs = compare.make_jobs([TINY], ["dif", "blend"], 2, PAPER)
     results, interrupted = compare.run_jobs(jobs, 1000)
     assert asked == [4] and len(results) == 4 and not interrupted

@@ -1,0 +1,128 @@
+"""executors: one seam for many jobs, in this process, a local process pool or a Dask cluster.
+
+The jobs are standard-library functions (abs, math.factorial, time.sleep), so the expected values are
+the functions' own and a cluster worker can import them without this test module."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import pytest
+
+from dask_cluster import dask_address, free_port  # noqa: F401 -- a fixture
+from difnav_cli.errors import DifnavError
+from difnav_cli.executors import DaskExecutor, InProcessExecutor, LocalPoolExecutor, open_executor
+
+
+class Counting:
+    """An iterable that counts how many items were taken from it: what has been submitted."""
+
+    def __init__(self, items):
+        self.items = list(items)
+        self.taken = 0
+
+    def __iter__(self):
+        for x in self.items:
+            self.taken += 1
+            yield x
+
+
+@pytest.fixture(params=["in-process", "pool", "dask"])
+def executor(request):
+    if request.param == "dask":
+        address = request.getfixturevalue("dask_address")
+        ex = open_executor(1, address)
+        assert isinstance(ex, DaskExecutor)
+    else:
+        ex = open_executor(1 if request.param == "in-process" else 2)
+        assert isinstance(ex, InProcessExecutor if request.param == "in-process" else LocalPoolExecutor)
+    with ex:
+        yield ex
+
+
+def test_every_item_once_with_its_index(executor):
+    got = list(executor.imap_unordered(math.factorial, range(12)))
+    assert sorted(got) == [(i, math.factorial(i)) for i in range(12)]
+
+
+def test_in_flight_bounds_what_is_submitted(executor):
+    items = Counting([-i for i in range(20)])
+    ahead = []
+    for k, (i, value) in enumerate(executor.imap_unordered(abs, items, in_flight=4), start=1):
+        assert value == i  # abs(-i)
+        ahead.append(items.taken - k)  # submitted and not yet seen
+    assert len(ahead) == 20 and max(ahead) <= 4
+    if not isinstance(executor, InProcessExecutor):  # one at a time there
+        assert max(ahead) == 4  # the bound is reached: 4 are kept going
+
+
+def test_in_flight_defaults_to_three_per_worker(executor):
+    items = Counting(range(40))
+    gen = executor.imap_unordered(abs, items)
+    next(gen)
+    gen.close()
+    if isinstance(executor, InProcessExecutor):
+        assert items.taken == 1
+    else:
+        assert items.taken == 3 * executor.workers + 1  # the first batch, and the one sent as the first came back
+
+
+def test_closing_early_stops_taking_items_and_the_executor_runs_the_next_call(executor):
+    items = Counting([0.2] * 30)
+    gen = executor.imap_unordered(time.sleep, items, in_flight=3)
+    next(gen)
+    gen.close()
+    assert items.taken <= 4  # the 3 in flight and the one sent when the first came back
+    # the next call sees its own jobs only, none of the abandoned ones
+    assert sorted(executor.imap_unordered(abs, [-3, -1, -2])) == [(0, 3), (1, 1), (2, 2)]
+
+
+def _pid(_item):
+    return os.getpid()
+
+
+def test_the_local_pool_keeps_its_processes_between_calls():
+    with open_executor(2) as ex:
+        first = {pid for _, pid in ex.imap_unordered(_pid, range(8))}
+        gen = ex.imap_unordered(_pid, range(8))
+        next(gen)
+        gen.close()
+        second = {pid for _, pid in ex.imap_unordered(_pid, range(8))}
+    assert os.getpid() not in first and len(first) <= 2 and second <= first
+
+
+def test_the_cluster_has_as_many_workers_as_threads(dask_address):  # noqa: F811
+    with open_executor(1, dask_address) as ex:
+        assert ex.workers == 2  # the fixture's 2 workers x 1 thread
+
+
+def test_a_job_that_fails_on_the_cluster_is_one_clear_error(dask_address):  # noqa: F811
+    with open_executor(1, dask_address) as ex:
+        with pytest.raises(DifnavError) as err:
+            list(ex.imap_unordered(math.sqrt, [4.0, -1.0]))
+        assert str(err.value) == f"a job failed on the Dask cluster at {dask_address}: ValueError: math domain error"
+        assert sorted(ex.imap_unordered(math.sqrt, [4.0, 9.0])) == [(0, 2.0), (1, 3.0)]  # still usable
+
+
+def test_a_scheduler_nobody_runs_is_refused_by_name():
+    address = f"tcp://127.0.0.1:{free_port()}"
+    with pytest.raises(DifnavError) as err:
+        open_executor(2, address)
+    assert str(err.value).startswith(f"cannot reach the Dask scheduler at {address}: connection refused")
+    assert err.value.exit_code == 2
+
+
+@pytest.mark.parametrize("address", ["http://127.0.0.1:8786", "tcp://127.0.0.1", "127.0.0.1:port", "tcp://:8786",
+                                     "tcp://h:70000"])
+def test_an_address_not_of_the_form_scheme_host_port_is_refused(address):
+    with pytest.raises(DifnavError, match="--scheduler expects tcp://HOST:PORT"):
+        open_executor(2, address)
+
+
+def test_without_distributed_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(DifnavError, match=r"pip install 'difnav\[cluster\]'"):
+        open_executor(2, f"tcp://127.0.0.1:{free_port()}")
