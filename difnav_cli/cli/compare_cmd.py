@@ -50,7 +50,13 @@ def compare(
         show_default=False),
     fusion: str = typer.Option("dif,blend", "--fusion", help="Comma-separated strategies, e.g. dif,weighted_sum,damn,blend,mobc,priority."),
     seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores; never more than the runs)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores; never more than the runs). Not with --scheduler."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="tcp://HOST:PORT",
+        help="Run the episodes on the Dask cluster whose scheduler is there (`dask scheduler`; docs/CLUSTER.md) "
+             "instead of local processes; its workers set the parallelism, so --jobs is refused. The rule base "
+             "travels as text; worlds go by path: built-ins, or files at the same path on every worker. "
+             "Needs pip install 'difnav[cluster]'."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json (checked before the runs start)."),
     goal: Optional[str] = typer.Option(None, "--goal", "-g", help="Goal of every world: a named goal (any letter case) or X,Y (m); .map worlds need one."),
@@ -61,6 +67,9 @@ def compare(
 
     Ctrl-C, SIGTERM or SIGHUP stop early and keep every finished run (table and --out); --out is rewritten
     as runs finish (at least every 0.25 s), so even a kill -9 keeps nearly all. Exit 0 done, 130/143/129 stopped.
+
+    --scheduler tcp://HOST:8786 runs the episodes on an existing Dask cluster (the same seeds give the same
+    results as the local processes); the worlds must be built-ins or files at the same path on every worker.
     """
     from difnav_cli.compare import aggregate, cpu_count, default_workers, make_jobs, run_jobs, write_results
     from difnav_cli.config.rulebase import load_rulebase
@@ -88,6 +97,13 @@ def compare(
             twice = sorted({x for x in items if items.count(x) > 1})
             if twice:
                 raise DifnavError(f"{what} given more than once: {', '.join(twice)}", exit_code=2)
+        if scheduler is not None:
+            from difnav_cli.executors import check_scheduler_address
+
+            if jobs is not None:
+                raise DifnavError("--jobs sets local worker processes; with --scheduler the cluster's workers run "
+                                  "the episodes (their number: `dask worker --nworkers N --nthreads 1`)", exit_code=2)
+            check_scheduler_address(scheduler)
         rules_path = rules_file(rules)
         if out is not None:
             from difnav_cli.compare import check_results_path
@@ -102,6 +118,12 @@ def compare(
             load_runnable_world(w, rb.robot.radius, goal=goal, start=start)
     plot_world = str(worlds[0]) if plot else None
     job_list = make_jobs([str(w) for w in worlds], names, seeds, str(rules_path), plot_world, goal, start)
+    if scheduler is not None:
+        # the rule base as text: a cluster node needs no copy of the file (nor the same path to it)
+        import dataclasses
+
+        text = rules_path.read_text(encoding="utf-8")
+        job_list = [dataclasses.replace(j, rules_text=text) for j in job_list]
     # Capped at the runs: --jobs 1000 for 4 runs once started ~440 processes (15 s instead of 1 s).
     workers = min(jobs, len(job_list)) if jobs else default_workers(len(job_list))
     if jobs and workers > cpu_count():
@@ -140,7 +162,8 @@ def compare(
             progress.advance(task)
 
         try:
-            results, interrupted = run_jobs(job_list, workers, on_done=on_done)
+            with cli_errors():  # an unreachable scheduler, a job that failed on the cluster: one line
+                results, interrupted = run_jobs(job_list, workers, on_done=on_done, scheduler=scheduler)
         except KeyboardInterrupt:  # before the runs started, or between two of them
             from difnav_cli.compare import job_order
 

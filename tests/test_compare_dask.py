@@ -1,0 +1,99 @@
+"""`difnav compare --scheduler`: the episodes on a Dask LocalCluster give the local pool's results, row
+for row, and the CLI's results file byte for byte."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from dask_cluster import dask_address, free_port  # noqa: F401 -- a fixture
+from difnav_cli.cli.app import app
+from difnav_cli.compare import Job, aggregate, make_jobs, run_job, run_jobs
+from difnav_cli.errors import DifnavError
+
+runner = CliRunner()
+TINY = "tests/data/worlds/tiny.yaml"
+PAPER = "rules/paper.yaml"
+
+
+@pytest.fixture(scope="module")
+def noisy(tmp_path_factory) -> str:
+    """The tiny world with the sonar's default noise and a pillar beside the path: the seeds differ in
+    their safety index (tiny itself is noise-free, every seed alike), so a seed mixed up would show."""
+    text = Path(TINY).read_text()
+    text = text[:text.index("sonar:")].replace("name: tiny", "name: noisy")
+    text += "  - circle: [0.8, 0.45, 0.15]       # pillar near the path (m)\n"
+    path = tmp_path_factory.mktemp("worlds") / "noisy.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+def _nan_free(rows):
+    # NaN != NaN: a pair without success has no means; compare those as None
+    return [{k: (None if isinstance(v, float) and v != v else v) for k, v in r.items()} for r in rows]
+
+
+def test_the_cluster_gives_the_local_results_row_for_row(dask_address, noisy):  # noqa: F811
+    jobs = make_jobs([noisy, "tests/data/worlds/wall_ahead.yaml"], ["dif", "blend"], 3, PAPER)
+    local, i1 = run_jobs(jobs, 2)
+    text = Path(PAPER).read_text()
+    cluster, i2 = run_jobs([dataclasses.replace(j, rules_text=text) for j in jobs], 2, scheduler=dask_address)
+    assert not i1 and not i2 and len(local) == 12
+    assert cluster == local  # every RunResult: world, strategy, seed, outcome, indexes
+    assert _nan_free(aggregate(cluster)) == _nan_free(aggregate(local))
+    assert len({r.indexes["safety_mm"] for r in local if r.world == noisy}) > 1  # the seeds do differ
+
+
+def test_the_cli_writes_the_same_csv_bytes_and_needs_no_rules_file_on_the_nodes(dask_address, noisy, tmp_path,  # noqa: F811
+                                                                               monkeypatch):
+    rules = tmp_path / "mine.yaml"
+    rules.write_text(Path(PAPER).read_text())
+    args = ["compare", noisy, TINY, "--fusion", "dif,blend", "--seeds", "3", "--rules", str(rules)]
+    res = runner.invoke(app, [*args, "--jobs", "2", "--out", str(tmp_path / "local.csv")])
+    assert res.exit_code == 0, res.output
+
+    import difnav_cli.compare as compare
+
+    real = compare.run_jobs
+
+    def without_the_file(jobs, *a, **kw):
+        rules.unlink()  # checked and read by the command; from now on only the jobs' text has it
+        return real(jobs, *a, **kw)
+
+    monkeypatch.setattr(compare, "run_jobs", without_the_file)
+    res = runner.invoke(app, [*args, "--scheduler", dask_address, "--out", str(tmp_path / "dask.csv")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2():
+    address = f"tcp://127.0.0.1:{free_port()}"
+    res = runner.invoke(app, ["compare", TINY, "--fusion", "dif", "--seeds", "1", "--scheduler", address])
+    assert res.exit_code == 2, res.output
+    assert res.stderr.strip().splitlines() == [f"difnav: error: cannot reach the Dask scheduler at {address}: "
+                                               "connection refused (is `dask scheduler` running there?)"]
+    assert "runs" not in res.stdout
+
+
+def test_jobs_with_a_scheduler_is_refused_before_any_run():
+    res = runner.invoke(app, ["compare", TINY, "--seeds", "1", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:8786"])
+    assert res.exit_code == 2 and "--jobs sets local worker processes" in res.stderr, res.output
+    res = runner.invoke(app, ["compare", TINY, "--seeds", "1", "--scheduler", "http://x:1"])
+    assert res.exit_code == 2 and "--scheduler expects tcp://HOST:PORT" in res.stderr, res.output
+
+
+def test_a_built_in_world_missing_at_its_path_loads_this_nodes_copy():
+    from difnav_cli.builtins import resolve_world
+
+    here = str(resolve_world("short"))
+    (job,) = make_jobs([here], ["dif"], 1, PAPER)
+    assert job.builtin_world == "short.yaml"
+    elsewhere = dataclasses.replace(job, world="/opt/other-install/difnav_cli/data/worlds/short.yaml")
+    got, want = run_job(elsewhere), run_job(job)
+    assert (got.outcome, got.indexes) == (want.outcome, want.indexes) and got.world == elsewhere.world
+    assert make_jobs([TINY], ["dif"], 1, PAPER)[0].builtin_world is None  # not a built-in: its path only
+    with pytest.raises(DifnavError, match="no such file"):  # without the name: an error, not some other world
+        run_job(Job("/opt/other-install/difnav_cli/data/worlds/short.yaml", "dif", 0, PAPER))
