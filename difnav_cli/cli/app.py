@@ -103,9 +103,9 @@ def _root(
 
 
 def _register_all() -> None:
-    from difnav_cli.cli import compare_cmd, emulate_cmd, report_cmd, rules_cmd, run_cmd, sim_cmd, worlds_cmd
+    from difnav_cli.cli import compare_cmd, emulate_cmd, report_cmd, rules_cmd, run_cmd, sim_cmd, tune_cmd, worlds_cmd
 
-    for module in (rules_cmd, worlds_cmd, sim_cmd, report_cmd, run_cmd, emulate_cmd, compare_cmd):
+    for module in (rules_cmd, worlds_cmd, sim_cmd, report_cmd, run_cmd, emulate_cmd, compare_cmd, tune_cmd):
         module.register(app)
 
 

@@ -1,0 +1,322 @@
+"""``difnav tune``: search a rule base's parameters with Optuna over worlds x seeds; write the best in place."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from difnav_cli.cli.common import cli_errors, err_console, load_rules, rules_file, world_file
+from difnav_cli.errors import DifnavError
+from difnav_cli.signals import StopSignals
+
+#: Training seeds start here, so the seeds 0.. that sim, compare and --holdout use stay unseen by the search.
+TRAIN_SEED_BASE = 1000
+
+
+def register(app: typer.Typer) -> None:
+    app.command("tune", no_args_is_help=True)(tune)
+
+
+def tune(
+    rules: Path = typer.Argument(..., metavar="RULES", help="The rule base to start from (file or built-in name)."),
+    worlds: Optional[List[Path]] = typer.Option(
+        None, "--world", "-w", metavar="WORLD", help="Training world (file or built-in name); repeat the option."),
+    params: Optional[List[str]] = typer.Option(
+        None, "--param", "-p", metavar="PATH[=LO..HI[:log|:int]]",
+        help="A parameter to search, by its YAML path, e.g. fusion.q_v=0.01..10:log, "
+             "controllers.wall_following.v_w=0.2..0.3, fuzzy.singletons (every value below it). Without a range, "
+             "the bounds its own validation declares (a factor of 10 around its value where a side is open). "
+             "Repeat the option. Default: the five fuzzy singletons."),
+    seeds: int = typer.Option(10, "--seeds", min=1, max=1000,
+                              help=f"Training seeds per world ({TRAIN_SEED_BASE}..{TRAIN_SEED_BASE}+N-1: never the "
+                                   "seeds 0.. of sim, compare and the hold-out)."),
+    trials: int = typer.Option(100, "--trials", "-n", min=1, max=100_000,
+                               help="Sampled trials the study is to hold (with --resume: in all, not more)."),
+    out: Path = typer.Option(..., "--out", "-o", help="The tuned rule base: the input file with only the tuned "
+                                                      "values changed, and a header. Rewritten whenever a trial beats the best."),
+    holdout: Optional[List[Path]] = typer.Option(
+        None, "--holdout", metavar="WORLD", help="A world never used by the search: the summary shows the input "
+                                                 "file's and the tuned file's figures there. Repeatable."),
+    holdout_seeds: Optional[int] = typer.Option(None, "--holdout-seeds", min=1, max=1000,
+                                                help="Seeds 0..N-1 on each hold-out world (default: --seeds)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="tcp://HOST:8786",
+                                            help="Run the episodes on this Dask cluster (the worlds must be built-ins or "
+                                                 "paths every worker can read) instead of local processes."),
+    storage: Optional[str] = typer.Option(None, "--storage", metavar="FILE|URL",
+                                          help="Where the study is kept: a journal file (default: OUT's name + "
+                                               ".study.journal) or a database URL such as postgresql://user@host/db, "
+                                               "which lets several machines work on one study."),
+    study_name: Optional[str] = typer.Option(None, "--study", help="Study name in the storage (default: OUT's stem)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the study in the storage (after Ctrl-C, SIGTERM, "
+                                                        "or to add trials; on another machine: join it)."),
+    sampler: str = typer.Option("tpe", "--sampler", help="tpe | cmaes | random | nsga2 (the default with --pareto)."),
+    sampler_seed: int = typer.Option(0, "--sampler-seed", help="Seed of the sampler: the same seed, the same study."),
+    prune: str = typer.Option("exact", "--prune", help="exact: stop a trial once its failures exceed the best "
+                                                       "trial's (it can no longer win) | median: also Optuna's median rule | none."),
+    pareto: bool = typer.Option(False, "--pareto", help="Six objectives (failures and the five Table 3 indexes) "
+                                                        "instead of one score; prints the Pareto front. No pruning."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Draw the optimisation history and the parameter "
+                                                             "importances (the extension picks the format)."),
+) -> None:
+    """Search parameters of RULES over worlds x seeds and write the best rule base to --out.
+
+    A trial's value is its failed episodes plus S/(1+S), where S is the mean of the paper's five Table 3
+    indexes relative to RULES' own on the same worlds and seeds (1 = as good as RULES, lower is better):
+    success comes first, then the indexes. The study lives in --storage; Ctrl-C or SIGTERM stop it with
+    the best so far in --out, and the same command with --resume goes on (exit 0 done, 130/143 stopped).
+    """
+    from difnav_cli.tune import study as st
+
+    worlds = list(worlds or [])
+    holdout = list(holdout or [])
+    with cli_errors():
+        if not worlds:
+            raise DifnavError("no training world: name one or more with --world WORLD", exit_code=2)
+        if sampler not in st.SAMPLERS:
+            raise DifnavError(f"unknown --sampler '{sampler}' (one of {', '.join(st.SAMPLERS)})", exit_code=2)
+        if prune not in st.PRUNERS:
+            raise DifnavError(f"unknown --prune '{prune}' (one of {', '.join(st.PRUNERS)})", exit_code=2)
+        st._optuna()  # the missing-package line before any work
+        rules_path = rules_file(rules)
+        rb = load_rules(rules_path)
+        train = [world_file(w) for w in worlds]
+        held = [world_file(w) for w in holdout]
+        for what, items in (("--world", train), ("--holdout", held)):
+            names = [str(Path(w).resolve()) for w in items]
+            twice = sorted({x for x in names if names.count(x) > 1})
+            if twice:
+                raise DifnavError(f"{what} given more than once: {', '.join(twice)}", exit_code=2)
+        both = sorted({str(Path(w).resolve()) for w in train} & {str(Path(w).resolve()) for w in held})
+        if both:
+            raise DifnavError(f"a hold-out world is also a training world: {', '.join(both)}", exit_code=2)
+        from difnav_cli.sim.world import load_runnable_world
+
+        for w in train + held:
+            load_runnable_world(w, rb.robot.radius)
+        out = _check_out(out, rules_path)
+        if plot is not None:
+            from difnav_cli.plot import check_plot_path
+
+            plot = check_plot_path(plot)
+        text = Path(rules_path).read_text(encoding="utf-8")
+        space = _space(text, str(rules_path), params or [])
+        location = storage or str(out.with_name(out.stem + ".study.journal"))
+        name = study_name or out.stem
+        config = st.TuneConfig(
+            rules_path=str(rules_path), rules_text=text, params=space, worlds=tuple(str(w) for w in train),
+            seeds=tuple(range(TRAIN_SEED_BASE, TRAIN_SEED_BASE + seeds)), trials=trials,
+            sampler="nsga2" if pareto and sampler == "tpe" else sampler, sampler_seed=sampler_seed,
+            pareto=pareto, prune="none" if pareto else prune, fusion=rb.fusion.type)
+        storage_obj = st.storage_for(location)
+        study = st.open_study(config, storage_obj, name, resume, location)
+    from difnav_cli.tune.space import describe_space
+
+    err_console.print(f"difnav tune: {len(space)} parameters, {len(train)} worlds x {seeds} seeds, "
+                      f"study '{name}' in {location}", markup=False)
+    for line in describe_space(space):
+        err_console.print(f"  {line}", markup=False)
+    _run(config, study, name, location, out, rules_path, held, holdout_seeds or seeds, jobs, scheduler, plot,
+         stale=resume and "://" not in location)
+
+
+def _check_out(out: Path, rules_path: Path) -> Path:
+    from difnav_cli.files import folder_write_problem
+
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise DifnavError(f"--out expects a FILE.yaml, but got '{out}'", exit_code=2)
+    if out.is_dir():
+        raise DifnavError(f"{out}: is a directory", exit_code=2)
+    if out.exists() and out.resolve() == Path(rules_path).resolve():
+        raise DifnavError(f"--out {out} is the input rule base: write the tuned file elsewhere", exit_code=2)
+    problem = folder_write_problem(out.parent if str(out.parent) else Path("."))
+    if problem is not None:
+        raise DifnavError(f"{out}: cannot write there: {problem}", exit_code=2)
+    return out
+
+
+def _space(text: str, path: str, given: list[str]):
+    from difnav_cli.tune.space import default_requests, parse_param, resolve_space
+
+    requests = [parse_param(p) for p in given] if given else default_requests(text)
+    return resolve_space(text, path, requests)
+
+
+def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jobs, scheduler, plot, stale) -> None:
+    from difnav_cli.compare import default_workers
+    from difnav_cli.executors import open_executor
+    from difnav_cli.tune import objective as obj
+    from difnav_cli.tune.output import header_lines, tuned_text, write_atomic
+    from difnav_cli.tune.study import Tuner
+
+    n_eps = len(config.worlds) * len(config.seeds)
+    workers = jobs or default_workers(n_eps)
+    stop = StopSignals().__enter__()
+    interrupted = False
+    state = {"best": None, "t0": time.monotonic(), "done0": 0}
+    with cli_errors():
+        executor = open_executor(workers, scheduler)
+    tuner = Tuner(config, study, executor)
+    starts = {p.path: p.start for p in config.params}
+
+    def write_best(final_holdout: str = "") -> None:
+        best = tuner.best()
+        if best is None:
+            return
+        values = best.user_attrs.get("values") or dict(best.params)
+        header = header_lines(study=name, storage=location, trial=None if best.user_attrs.get("kind") == "start"
+                              else best.number, trials=tuner.finished(), worlds=config.worlds, seeds=config.seeds,
+                              best=tuner.figures_of(best), start=tuner.start, values=values, starts=starts,
+                              holdout=final_holdout)
+        write_atomic(out, tuned_text(config.rules_text, values, header, str(rules_path)))
+        state["best"] = best.number
+
+    try:
+        with cli_errors():
+            if stale:
+                n = tuner.fail_stale()
+                if n:
+                    err_console.print(f"difnav: note: {n} trial(s) left running by an earlier stop marked failed",
+                                      markup=False)
+            had_start = "start_figures" in study.user_attrs
+            if not had_start:
+                err_console.print(f"difnav tune: the input file on the training set ({n_eps} episodes) ...",
+                                  markup=False)
+            tuner.baseline()
+            err_console.print(f"difnav tune: input file: {obj.describe(tuner.start, tuner.start)}, "
+                              f"failures {obj.failures(tuner.start)}", markup=False)
+            state["done0"] = tuner.finished()
+            state["t0"] = time.monotonic()
+
+            def on_trial(rep) -> None:
+                best = tuner.best()
+                if best is not None and best.number != state["best"]:
+                    write_best()
+                _progress(rep, tuner, config, state)
+
+            tuner.run(on_trial)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        stop.finishing()
+    with cli_errors():
+        console = Console(highlight=False)
+        best = tuner.best()
+        holdout_note = ""
+        held_rows = []
+        if best is not None and held and not interrupted:
+            err_console.print(f"difnav tune: hold-out: {len(held)} worlds x {holdout_seeds} seeds, the input file "
+                              f"and the best trial ...", markup=False)
+            try:
+                held_rows, holdout_note = _holdout(tuner, config, best, held, holdout_seeds, rules_path)
+            except KeyboardInterrupt:
+                interrupted = True
+        if best is not None:
+            write_best(holdout_note)
+        executor.close(interrupted)
+        _summary(console, tuner, config, best, held_rows, interrupted)
+        if config.pareto:
+            _front(console, tuner, config)
+        if best is not None:
+            console.print(f"tuned rule base: {out}" + (" (best so far)" if interrupted else ""))
+        if interrupted:
+            console.print(f"stopped after {tuner.finished()} of {config.trials} trials: the same command with "
+                          f"--resume goes on")
+        if plot is not None and not interrupted:
+            from difnav_cli.tune.plots import plot_study
+
+            plot_study(plot, study, config)
+            console.print(f"plot: {plot}")
+    stop.__exit__()
+    raise typer.Exit(stop.exit_code(130) if interrupted else 0)
+
+
+def _progress(rep, tuner, config, state) -> None:
+    done = tuner.finished()
+    elapsed = time.monotonic() - state["t0"]
+    ran = done - state["done0"]
+    rate = ran / elapsed * 60 if elapsed > 0 and ran > 0 else math.nan
+    left = (config.trials - done) / rate if rate == rate and rate > 0 else math.nan
+    best = tuner.best()
+    best_text = "-" if best is None else (f"{best.value:.4f} (trial {best.number})" if not config.pareto
+                                          else f"trial {best.number}")
+    value = "-" if rep.value is None else f"{rep.value:.4f}"
+    note = f" {rep.note}" if rep.note else ""
+    left_text = "-" if left != left else (f"{left:.0f} min" if left >= 1 else f"{left * 60:.0f} s")
+    err_console.print(f"trial {done}/{config.trials} #{rep.number} {rep.state} {value}{note} | best {best_text} | "
+                      f"{rate:.1f} trials/min | left ~{left_text}", markup=False)
+
+
+def _holdout(tuner, config, best, held, n_seeds, rules_path):
+    """Rows (world, start Figures, tuned Figures) on the hold-out worlds, and the header's line."""
+    from difnav_cli.tune import objective as obj
+    from difnav_cli.tune.yamledit import set_values
+
+    values = best.user_attrs.get("values") or dict(best.params)
+    tuned = set_values(config.rules_text, values, str(rules_path))
+    worlds = [str(w) for w in held]
+    seeds = list(range(n_seeds))
+    start = obj.figures_by_world(tuner.run_episodes(config.rules_text, worlds, seeds))
+    mine = obj.figures_by_world(tuner.run_episodes(tuned, worlds, seeds))
+    rows = [(w, start.get(w), mine.get(w)) for w in worlds]
+    note = "; ".join(f"{Path(w).stem} {m.success}/{m.runs} (input {s.success}/{s.runs})" for w, s, m in rows)
+    return rows, f"seeds 0..{n_seeds - 1}: {note}"
+
+
+_COLS = (("safety_mm", "safety mm", 0), ("average_velocity_mm_s", "vel mm/s", 0), ("smoothness_deg", "smooth deg", 2),
+         ("distance_m", "dist m", 2), ("time_s", "time s", 1))
+
+
+def _cell(a, b, digits) -> str:
+    def f(x):
+        return "-" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
+    return f"{f(a)} -> {f(b)}"
+
+
+def _summary(console, tuner, config, best, held_rows, interrupted) -> None:
+    if best is None:
+        console.print("no trial finished")
+        return
+    figs = tuner.figures_of(best)
+    title = (f"input file -> best trial {best.number}" if best.user_attrs.get("kind") != "start"
+             else "no trial beat the input file") + (" (interrupted)" if interrupted else "")
+    table = Table(title=title, header_style="bold", box=box.SIMPLE_HEAD, show_edge=False, padding=(0, 1))
+    for col in ("world", "set", "goal", *(c[1] for c in _COLS)):
+        table.add_column(col, justify="left" if col in ("world", "set") else "right", no_wrap=True)
+    rows = [(w, "train", tuner.start.get(w), figs.get(w)) for w in config.worlds]
+    rows += [(w, "hold-out", s, m) for w, s, m in held_rows]
+    for w, kind, s, m in rows:
+        if s is None or m is None:
+            continue
+        table.add_row(Path(w).stem, kind, f"{s.success}/{s.runs} -> {m.success}/{m.runs}",
+                      *(_cell(s.means.get(k), m.means.get(k), d) for k, _, d in _COLS))
+    console.print(table)
+    from difnav_cli.tune import objective as obj
+
+    console.print(f"train score: {obj.describe(figs, tuner.start)} (input file 1.000)")
+    values = best.user_attrs.get("values") or dict(best.params)
+    starts = {p.path: p.start for p in config.params}
+    for k, v in values.items():
+        console.print(f"  {k}: {starts.get(k)} -> {v}")
+
+
+def _front(console, tuner, config) -> None:
+    from difnav_cli.tune.objective import TABLE3_LABELS
+
+    front = tuner.front()
+    table = Table(title=f"Pareto front: {len(front)} trials (ratios to the input file; lower is better)",
+                  header_style="bold", box=box.SIMPLE_HEAD, show_edge=False)
+    for col in ("trial", "failures", *TABLE3_LABELS):
+        table.add_column(col, justify="right")
+    for t in front:
+        table.add_row(str(t.number), f"{t.values[0]:.0f}", *(f"{v:.3f}" for v in t.values[1:]))
+    console.print(table)
