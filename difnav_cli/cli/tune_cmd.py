@@ -172,12 +172,10 @@ def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jo
         best = tuner.best()
         if best is None:
             return
-        values = best.user_attrs.get("values") or dict(best.params)
-        header = header_lines(study=name, storage=location, trial=None if best.user_attrs.get("kind") == "start"
-                              else best.number, trials=tuner.finished(), worlds=config.worlds, seeds=config.seeds,
-                              best=tuner.figures_of(best), start=tuner.start, values=values, starts=starts,
-                              holdout=final_holdout)
-        write_atomic(out, tuned_text(config.rules_text, values, header, str(rules_path)))
+        header = header_lines(study=name, storage=location, trial=best.number, trials=tuner.finished(),
+                              worlds=config.worlds, seeds=config.seeds, best=best.figures, start=tuner.start,
+                              values=best.values, starts=starts, holdout=final_holdout)
+        write_atomic(out, tuned_text(config.rules_text, best.values, header, str(rules_path)))
         state["best"] = best.number
 
     try:
@@ -199,7 +197,7 @@ def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jo
 
             def on_trial(rep) -> None:
                 best = tuner.best()
-                if best is not None and best.number != state["best"]:
+                if best is not None and (best.number != state["best"] or not out.exists()):
                     write_best()
                 _progress(rep, tuner, config, state)
 
@@ -247,8 +245,8 @@ def _progress(rep, tuner, config, state) -> None:
     rate = ran / elapsed * 60 if elapsed > 0 and ran > 0 else math.nan
     left = (config.trials - done) / rate if rate == rate and rate > 0 else math.nan
     best = tuner.best()
-    best_text = "-" if best is None else (f"{best.value:.4f} (trial {best.number})" if not config.pareto
-                                          else f"trial {best.number}")
+    best_text = "-" if best is None else (f"{best.value:.4f} "
+                                          + ("(the input file)" if best.number is None else f"(trial {best.number})"))
     value = "-" if rep.value is None else f"{rep.value:.4f}"
     note = f" {rep.note}" if rep.note else ""
     left_text = "-" if left != left else (f"{left:.0f} min" if left >= 1 else f"{left * 60:.0f} s")
@@ -261,8 +259,7 @@ def _holdout(tuner, config, best, held, n_seeds, rules_path):
     from difnav_cli.tune import objective as obj
     from difnav_cli.tune.yamledit import set_values
 
-    values = best.user_attrs.get("values") or dict(best.params)
-    tuned = set_values(config.rules_text, values, str(rules_path))
+    tuned = set_values(config.rules_text, best.values, str(rules_path))
     worlds = [str(w) for w in held]
     seeds = list(range(n_seeds))
     start = obj.figures_by_world(tuner.run_episodes(config.rules_text, worlds, seeds))
@@ -286,8 +283,8 @@ def _summary(console, tuner, config, best, held_rows, interrupted) -> None:
     if best is None:
         console.print("no trial finished")
         return
-    figs = tuner.figures_of(best)
-    title = (f"input file -> best trial {best.number}" if best.user_attrs.get("kind") != "start"
+    figs = best.figures
+    title = (f"input file -> best trial {best.number}" if best.number is not None
              else "no trial beat the input file") + (" (interrupted)" if interrupted else "")
     table = Table(title=title, header_style="bold", box=box.SIMPLE_HEAD, show_edge=False, padding=(0, 1))
     for col in ("world", "set", "goal", *(c[1] for c in _COLS)):
@@ -303,9 +300,8 @@ def _summary(console, tuner, config, best, held_rows, interrupted) -> None:
     from difnav_cli.tune import objective as obj
 
     console.print(f"train score: {obj.describe(figs, tuner.start)} (input file 1.000)")
-    values = best.user_attrs.get("values") or dict(best.params)
     starts = {p.path: p.start for p in config.params}
-    for k, v in values.items():
+    for k, v in best.values.items():
         console.print(f"  {k}: {starts.get(k)} -> {v}")
 
 

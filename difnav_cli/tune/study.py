@@ -210,6 +210,8 @@ class Tuner:
     study: Any
     executor: Any
     start: dict = field(default_factory=dict)  # world path -> Figures of the input rule base
+    #: Job -> RunResult; compare.run_job (a simulated episode) unless a test gives another function.
+    episode: Callable | None = None
 
     # -- what the study holds ---------------------------------------------------------------------
     def _trials(self, kinds=("sampled",)):
@@ -223,9 +225,11 @@ class Tuner:
         return len(self._trials())
 
     def best_failures(self) -> int | None:
-        """Failures of the best complete trial, the start included (the exact pruning bound)."""
+        """The least failures of a complete trial or of the input file itself (the exact pruning bound)."""
         done = [t.user_attrs.get("failures") for t in self._trials(("sampled", "start"))
                 if t.state.name == "COMPLETE" and t.user_attrs.get("failures") is not None]
+        if self.start:
+            done.append(obj.failures(self.start))
         return min(done) if done else None
 
     def fail_stale(self) -> int:
@@ -255,7 +259,7 @@ class Tuner:
         jobs = self._jobs(text, worlds, seeds)
         got: dict[int, Any] = {}
         ordered: list = []
-        gen = self.executor.imap_unordered(run_job, jobs)
+        gen = self.executor.imap_unordered(self.episode or run_job, jobs)
         try:
             for idx, res in gen:
                 got[idx] = res
@@ -383,22 +387,28 @@ class Tuner:
         self.study.tell(trial, v)
         return TrialReport(trial.number, "complete", values, v, figs, len(results))
 
-    # -- results --------------------------------------------------------------------------------
-    def best(self):
-        """The best complete trial (sampled or the start) by the scalar value; None if none."""
-        cands = [t for t in self._trials(("sampled", "start"))
-                 if t.state.name == "COMPLETE" and "invalid" not in t.user_attrs]
-        if not cands:
+    # -- results ---------------------------------------------------------------------------------
+    def best(self) -> "Best | None":
+        """The best of the complete trials and the input file itself, by the scalar value (the input
+        file when no trial beats it: its number is then None); None before the baseline."""
+        if not self.start:
             return None
-        if self.config.pareto:
-            return min(cands, key=lambda t: (self._scalar(t), t.number))
-        return min(cands, key=lambda t: (t.value, t.number))
+        own = Best(None, {p.path: p.start for p in self.config.params}, obj.value(self.start, self.start),
+                   dict(self.start))
+        cands = [t for t in self._trials(("sampled",))
+                 if t.state.name == "COMPLETE" and "invalid" not in t.user_attrs]
+        scored = [(self._scalar(t), t.number, t) for t in cands]
+        if not scored:
+            return own
+        v, _, t = min(scored, key=lambda x: (x[0], x[1]))
+        if v >= own.value:
+            return own
+        return Best(t.number, dict(t.user_attrs["values"]), v, self.figures_of(t))
 
     def _scalar(self, t) -> float:
-        figs = t.user_attrs.get("figures")
-        if figs is None:  # the start
-            return obj.value(self.start, self.start)
-        return obj.value({w: obj.Figures.from_dict(f) for w, f in figs.items()}, self.start)
+        if not self.config.pareto:
+            return t.value
+        return obj.value(self.figures_of(t), self.start)
 
     def front(self) -> list:
         """--pareto: the complete trials no other complete trial dominates, by number."""
@@ -411,3 +421,12 @@ class Tuner:
             return dict(self.start)
         return {w: obj.Figures.from_dict(f) for w, f in figs.items()}
 
+
+@dataclass(frozen=True)
+class Best:
+    """The best rule base found: its trial number (None: the input file), values, value and figures."""
+
+    number: int | None
+    values: dict
+    value: float
+    figures: dict

@@ -1,0 +1,134 @@
+"""``difnav tune`` end to end on the real simulator: the tuned file, resume after SIGTERM, hold-out, errors."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("optuna")
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "rules" / "paper.yaml"
+# two quick parameters and the 3.9 m straight world: a trial of 2 seeds is a few hundred simulated steps
+ARGS = ["--param", "controllers.point_to_point.k_rho=1..5", "--param", "fusion.q_v=0.1..10:log",
+        "-w", "short", "--seeds", "2", "--jobs", "1"]
+
+
+def tune(*args, cwd, check=True, env=None):
+    proc = subprocess.run([sys.executable, "-m", "difnav_cli", "tune", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300, env=env)
+    if check:
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc
+
+
+def body(path: Path) -> list[str]:
+    """The file's lines without the header comment difnav tune writes."""
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("# difnav tune:")
+    k = 0
+    while lines[k].startswith("# "):
+        k += 1
+    return lines[k:]
+
+
+def values(path: Path) -> dict:
+    doc = yaml.safe_load(path.read_text())
+    return {"k_rho": doc["controllers"]["point_to_point"]["k_rho"], "q_v": doc["fusion"]["q_v"]}
+
+
+def test_tuned_file_is_the_input_with_only_the_tuned_values_changed(tmp_path):
+    out = tmp_path / "tuned.yaml"
+    proc = tune(PAPER, *ARGS, "--trials", "6", "--out", out, cwd=tmp_path)
+    assert out.exists() and (tmp_path / "tuned.study.journal").exists()
+    new, old = body(out), PAPER.read_text().splitlines()
+    assert len(new) == len(old)
+    changed = [(a, b) for a, b in zip(old, new) if a != b]
+    for a, b in changed:  # only the two tuned lines, comments kept
+        assert re.match(r"\s*(k_rho|q_v):", a) and a.split(":")[0] == b.split(":")[0]
+        assert a.split("#", 1)[1:] == b.split("#", 1)[1:]
+    assert len(changed) <= 2
+    v = values(out)
+    assert 1 <= v["k_rho"] <= 5 and 0.1 <= v["q_v"] <= 10
+    check = subprocess.run([sys.executable, "-m", "difnav_cli", "rules", "check", str(out)],
+                           capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+    header = "\n".join(out.read_text().splitlines()[:8])
+    assert "study 'tuned'" in header and "short" in header and "1000..1001" in header
+    assert "trial 6/6" in proc.stderr and "trials/min" in proc.stderr
+
+
+def test_sigterm_then_resume_ends_with_the_uninterrupted_best(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    tune(PAPER, *ARGS, "--trials", "12", "--out", a / "t.yaml", cwd=a)
+    cmd = [sys.executable, "-m", "difnav_cli", "tune", str(PAPER), *ARGS, "--trials", "12", "--out", "t.yaml"]
+    proc = subprocess.Popen(cmd, cwd=b, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    seen = []
+    for line in proc.stderr:  # stop it once some trials are in the study
+        seen.append(line)
+        if line.startswith("trial 4/12"):
+            proc.send_signal(signal.SIGTERM)
+            break
+    rest_err = proc.stderr.read()
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 143, "".join(seen) + rest_err
+    assert "--resume" in out
+    assert (b / "t.yaml").exists()  # the best so far is kept
+    again = tune(PAPER, *ARGS, "--trials", "12", "--out", "t.yaml", "--resume", cwd=b)
+    assert "trial 12/12" in again.stderr
+    assert values(b / "t.yaml") == values(a / "t.yaml")
+    score = [ln for ln in (a / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
+    assert score == [ln for ln in (b / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
+
+
+def test_holdout_figures_beside_the_input_files(tmp_path):
+    proc = tune(PAPER, *ARGS, "--trials", "3", "--out", tmp_path / "t.yaml", "--holdout", "corridor",
+                "--holdout-seeds", "1", cwd=tmp_path)
+    assert re.search(r"corridor\s+hold-out\s+1/1 -> \d/1", proc.stdout)
+    assert re.search(r"short\s+train\s+2/2 -> \d/2", proc.stdout)
+    assert "# hold-out: seeds 0..0: corridor" in (tmp_path / "t.yaml").read_text()
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "no training world"),
+    (["-w", "short", "--out", "x.txt"], "FILE.yaml"),
+    (["-w", "short", "--sampler", "bayes"], "unknown --sampler 'bayes'"),
+    (["-w", "short", "--param", "fusion.q_x"], "fusion.q_x"),
+    (["-w", "short", "--holdout", "short"], "also a training world"),
+    (["-w", "short", "--resume"], "no study 't'"),
+])
+def test_bad_input_is_one_line(tmp_path, extra, message):
+    args = [PAPER, *extra]
+    if "--out" not in extra:
+        args += ["--out", tmp_path / "t.yaml"]
+    proc = tune(*args, cwd=tmp_path, check=False)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_an_existing_study_needs_resume_and_the_same_settings(tmp_path):
+    tune(PAPER, *ARGS, "--trials", "1", "--out", tmp_path / "t.yaml", cwd=tmp_path)
+    again = tune(PAPER, *ARGS, "--trials", "1", "--out", tmp_path / "t.yaml", cwd=tmp_path, check=False)
+    assert again.returncode == 2 and "--resume" in again.stderr
+    other = [x if x != "2" else "3" for x in ARGS]  # --seeds 3
+    changed = tune(PAPER, *other, "--trials", "1", "--out", tmp_path / "t.yaml", "--resume", cwd=tmp_path,
+                   check=False)
+    assert changed.returncode == 2 and "seeds" in changed.stderr
+
+
+def test_pareto_prints_the_front_and_plot_is_drawn(tmp_path):
+    png = tmp_path / "h.png"
+    proc = tune(PAPER, *ARGS, "--trials", "4", "--pareto", "--out", tmp_path / "t.yaml", "--plot", png,
+                cwd=tmp_path)
+    assert "Pareto front" in proc.stdout
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
