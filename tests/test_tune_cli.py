@@ -21,9 +21,13 @@ ARGS = ["--param", "controllers.point_to_point.k_rho=1..5", "--param", "fusion.q
         "-w", "short", "--seeds", "2", "--jobs", "1"]
 
 
-def tune(*args, cwd, check=True, env=None):
+# the checkout under test first on the path, whatever is installed (the commands run in other folders)
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+
+
+def tune(*args, cwd, check=True):
     proc = subprocess.run([sys.executable, "-m", "difnav_cli", "tune", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300, env=env)
+                          capture_output=True, text=True, timeout=300, env=ENV)
     if check:
         assert proc.returncode == 0, proc.stderr[-2000:]
     return proc
@@ -36,7 +40,8 @@ def body(path: Path) -> list[str]:
     k = 0
     while lines[k].startswith("# "):
         k += 1
-    return lines[k:]
+    assert lines[k] == ""  # one blank line between the header and the input file's first line
+    return lines[k + 1:]
 
 
 def values(path: Path) -> dict:
@@ -58,7 +63,7 @@ def test_tuned_file_is_the_input_with_only_the_tuned_values_changed(tmp_path):
     v = values(out)
     assert 1 <= v["k_rho"] <= 5 and 0.1 <= v["q_v"] <= 10
     check = subprocess.run([sys.executable, "-m", "difnav_cli", "rules", "check", str(out)],
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, env=ENV)
     assert check.returncode == 0, check.stdout + check.stderr
     header = "\n".join(out.read_text().splitlines()[:8])
     assert "study 'tuned'" in header and "short" in header and "1000..1001" in header
@@ -71,7 +76,7 @@ def test_sigterm_then_resume_ends_with_the_uninterrupted_best(tmp_path):
     b.mkdir()
     tune(PAPER, *ARGS, "--trials", "12", "--out", a / "t.yaml", cwd=a)
     cmd = [sys.executable, "-m", "difnav_cli", "tune", str(PAPER), *ARGS, "--trials", "12", "--out", "t.yaml"]
-    proc = subprocess.Popen(cmd, cwd=b, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, cwd=b, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=ENV)
     seen = []
     for line in proc.stderr:  # stop it once some trials are in the study
         seen.append(line)

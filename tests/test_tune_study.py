@@ -25,8 +25,8 @@ PARAMS = ("fusion.q_v=0.1..10:log", "controllers.point_to_point.k_rho=1..5")
 
 
 def landscape(job) -> RunResult:
-    """An episode whose distance is least at q_v = 1, k_rho = 3 (the paper.yaml values are the optimum's
-    neighbours), and which collides when k_rho > 4.5 on odd seeds."""
+    """An episode whose distance is least at q_v = 0.5, k_rho = 4 (paper.yaml has 1 and 3), and which
+    collides when k_rho > 4.5 on odd seeds."""
     doc = yaml.safe_load(job.rules_text)
     q = float(doc["fusion"]["q_v"])
     k = float(doc["controllers"]["point_to_point"]["k_rho"])
@@ -34,7 +34,7 @@ def landscape(job) -> RunResult:
         return RunResult(job.world, job.fusion, job.seed, "collision", {})
     import math
 
-    d = 10.0 + (math.log10(q)) ** 2 + (k - 3.0) ** 2 + 0.001 * job.seed
+    d = 10.0 + (math.log10(q / 0.5)) ** 2 + (k - 4.0) ** 2 + 0.001 * job.seed
     ix = {"safety_mm": 300.0, "average_velocity_mm_s": 250.0, "smoothness_deg": 1.0, "distance_m": d,
           "time_s": d * 4}
     return RunResult(job.world, job.fusion, job.seed, "goal", ix)
@@ -103,7 +103,7 @@ def test_search_improves_on_the_start_and_values_are_rounded(tmp_path):
 
 def test_exact_pruning_stops_trials_that_can_no_longer_win(tmp_path):
     cfg, storage = make(tmp_path, "prune", trials=25, params=("controllers.point_to_point.k_rho=4.6..5",))
-    # every sampled k_rho collides on odd seeds: 3 failures of 6 per trial; the input file (k_rho 3,
+    # every sampled k_rho collides on odd seeds (1001, in both worlds): 2 failures of 6 per trial; the input file (k_rho 3,
     # outside the range, so not a trial) has none, so each trial stops at its first failure: in seed-major
     # order (a,1000) (b,1000) (a,1001) it is the 3rd episode
     with open_executor(1) as ex:
@@ -125,13 +125,15 @@ def test_no_pruning_runs_every_episode(tmp_path):
         t = st.Tuner(cfg, st.open_study(cfg, storage, "s", False), ex, episode=landscape)
         t.run()
     for x in [x for x in t.study.trials if x.user_attrs.get("kind") == "sampled"]:
-        assert x.state.name == "COMPLETE" and x.user_attrs["failures"] == 3
-        assert x.value == pytest.approx(3 + 1 / 2, abs=0.5)  # 3 failures, then the fraction
+        # seed 1001 is the odd one: it collides in both worlds; the value's integer part counts them
+        assert x.state.name == "COMPLETE" and x.user_attrs["failures"] == 2
+        assert 2 <= x.value < 3
 
 
 def test_an_invalid_combination_is_recorded_not_run(tmp_path):
-    # d_stop must stay below d_slow (0.6): values above it are refused by the rule base's own validation
-    cfg, storage = make(tmp_path, "inv", trials=8, params=("controllers.obstacle_avoidance.d_stop=0.0..1.5",))
+    # d_stop must stay below d_slow: the rule base's own validation refuses a pair that breaks it
+    cfg, storage = make(tmp_path, "inv", trials=10, params=("controllers.obstacle_avoidance.d_stop=0.2..0.8",
+                                                            "controllers.obstacle_avoidance.d_slow=0.3..0.7"))
     ran = {"n": 0}
 
     def counting(job):
@@ -144,9 +146,14 @@ def test_an_invalid_combination_is_recorded_not_run(tmp_path):
     trials = [x for x in t.study.trials if x.user_attrs.get("kind") == "sampled"]
     bad = [x for x in trials if "invalid" in x.user_attrs]
     good = [x for x in trials if "invalid" not in x.user_attrs]
-    assert bad and all(x.user_attrs["values"]["controllers.obstacle_avoidance.d_stop"] >= 0.6 for x in bad)
+    def ordered(x):
+        v = x.user_attrs["values"]
+        return v["controllers.obstacle_avoidance.d_stop"] < v["controllers.obstacle_avoidance.d_slow"]
+
+    assert bad and not any(ordered(x) for x in bad)
+    assert all("E111" in x.user_attrs["invalid"] for x in bad)
     assert all(x.value == 7.0 for x in bad)  # 6 episodes + 1: worse than any that ran
-    assert all(x.user_attrs["values"]["controllers.obstacle_avoidance.d_stop"] < 0.6 for x in good)
+    assert good and all(ordered(x) for x in good)
     assert ran["n"] == 6 * (1 + len(good))  # the start and the valid trials only
 
 

@@ -207,7 +207,9 @@ def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jo
     finally:
         stop.finishing()
     with cli_errors():
-        console = Console(highlight=False)
+        console = Console(highlight=False, soft_wrap=True)
+        if not console.is_terminal and "COLUMNS" not in os.environ:
+            console = Console(highlight=False, soft_wrap=True, width=120)  # a pipe or file: the table whole
         best = tuner.best()
         holdout_note = ""
         held_rows = []
@@ -288,7 +290,10 @@ def _summary(console, tuner, config, best, held_rows, interrupted) -> None:
              else "no trial beat the input file") + (" (interrupted)" if interrupted else "")
     table = Table(title=title, header_style="bold", box=box.SIMPLE_HEAD, show_edge=False, padding=(0, 1))
     for col in ("world", "set", "goal", *(c[1] for c in _COLS)):
-        table.add_column(col, justify="left" if col in ("world", "set") else "right", no_wrap=True)
+        if col == "world":  # the name gives way first, never a number
+            table.add_column(col, justify="left", overflow="ellipsis", min_width=5)
+        else:
+            table.add_column(col, justify="left" if col == "set" else "right", no_wrap=True)
     rows = [(w, "train", tuner.start.get(w), figs.get(w)) for w in config.worlds]
     rows += [(w, "hold-out", s, m) for w, s, m in held_rows]
     for w, kind, s, m in rows:

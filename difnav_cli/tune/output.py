@@ -23,8 +23,9 @@ def header_lines(*, study: str, storage: str, trial: int | None, trials: int, wo
     """The header comment: the study, the training set, the score beside the start's, what changed."""
     names = ", ".join(Path(w).stem for w in worlds)
     seed_text = f"{seeds[0]}..{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
-    lines = [f"difnav tune: study '{study}' in {storage}; best of {trials} trials: "
-             + (f"trial {trial}" if trial is not None else "the input file (no trial beat it)"),
+    lines = [f"difnav tune: best of {trials} trials: "
+             + (f"trial {trial}" if trial is not None else "the input file (no trial beat it)")
+             + f"; study '{study}' in {storage}",
              f"written {_dt.datetime.now().astimezone().strftime('%Y-%m-%d %H:%M %Z')}",
              f"trained on {names}, seeds {seed_text} ({len(worlds) * len(seeds)} episodes a trial)",
              f"score: {obj.describe(best, start)}; the input file: {obj.describe(start, start)}",

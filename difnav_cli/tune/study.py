@@ -124,7 +124,7 @@ def make_sampler(config: TuneConfig, finished: int):
     seed = int.from_bytes(hashlib.sha256(f"{config.sampler_seed}:{finished}".encode()).digest()[:4], "little")
     name = config.sampler
     if name == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, multivariate=True, warn_independent_sampling=False)
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True)
     if name == "random":
         return optuna.samplers.RandomSampler(seed=seed)
     if name == "nsga2":
