@@ -140,9 +140,13 @@ def test_pair_tuned_together_drops_the_cross_limit():
 
 
 def test_sonar_min_range_below_max_range():
-    # min_range: ge=0 and < max_range = 5 (E111): [0, x10 = 1]; max_range: gt=0, > min_range 0.1: [0.5, 50]
+    # min_range: ge=0 and < max_range = 5 (E111): [0, x10 = 1]
     approx_param(one(PAPER, "sonar.min_range"), "float", 0.0, 1.0, False, 0.1)
-    approx_param(one(PAPER, "sonar.max_range"), "float", 0.5, 50.0, True, 5.0)
+    # max_range: gt=0, > min_range 0.1, and the universe must hold every breakpoint (E102): the largest
+    # in m is 2.2, in m^2 4.84 = 2.2^2 -> [2.2, x10 = 50], the low side declared: linear
+    p = one(PAPER, "sonar.max_range")
+    approx_param(p, "float", 2.2, 50.0, False, 5.0)
+    assert p.low * p.low >= 4.84 and "largest breakpoint" in p.origin
 
 
 def test_exclusive_upper_bound_is_kept_strictly_inside():
@@ -179,12 +183,65 @@ def test_singletons_are_positive_and_x10():
     assert type(ps[2].start) is int  # 'M: 1' in the file: start is the file's value as written
 
 
-def test_membership_breakpoints_take_the_inputs_universe():
-    # d_min is in m: [0, max_range = 5]; side_product in m^2: [0, 25]
-    approx_param(one(PAPER, "fuzzy.inputs.d_min.sets.S.points.1"), "float", 0.0, 5.0, False, 0.6)
-    approx_param(one(PAPER, "fuzzy.inputs.side_product.sets.S.points.1"), "float", 0.0, 25.0, False, 0.36)
+@pytest.mark.parametrize("where, low, high, start", [
+    # d_min sets (paper.yaml): TS [0, 0, 0.3, 0.6], S [0.3, 0.6, 1.0], M [0.6, 1.0, 1.5], B [1.0, 1.5, 2.2],
+    # TB [1.5, 2.2, inf, inf]; universe [0, 5]. Worked by hand: ordering within the set bounds each point
+    # (a triangle's a <= b <= c); a = b or b = c keeps membership 1 at that point, so no gap opens there;
+    # the universe's ends bound the rest.
+    ("d_min.sets.S.points.0", 0.0, 0.6, 0.3),    # S.a from 0 (TS still covers [0, 0.6)) up to S.b
+    ("d_min.sets.S.points.1", 0.3, 1.0, 0.6),    # S.b between S.a and S.c
+    ("d_min.sets.S.points.2", 0.6, 5.0, 1.0),    # S.c from S.b (mu(0.6) = 1) to the universe's end
+    ("d_min.sets.TS.points.2", 0.0, 0.6, 0.3),   # the shoulder's c between b = 0 and d
+    ("d_min.sets.TS.points.3", 0.3, 5.0, 0.6),   # d from c: TS holds 1 at 0.3, S covers (0.3, 1)
+    ("d_min.sets.M.points.0", 0.0, 1.0, 0.6),
+    ("d_min.sets.B.points.2", 1.5, 5.0, 2.2),    # c down to b: B is 1 at 1.5, TB covers (1.5, inf)
+    ("d_min.sets.TB.points.0", 0.0, 2.2, 1.5),   # at a = b = 2.2 the shoulder is 1 at 2.2, B covers below
+    ("d_min.sets.TB.points.1", 1.5, 5.0, 2.2),
+    # side_product in m^2, universe [0, 25]: S [0.09, 0.36, 1.0]
+    ("side_product.sets.S.points.1", 0.09, 1.0, 0.36),
+])
+def test_a_breakpoint_alone_takes_the_values_the_loader_accepts(where, low, high, start):
+    p = one(PAPER, f"fuzzy.inputs.{where}")
+    approx_param(p, "float", low, high, False, start)
+
+
+def test_the_breakpoint_rule_is_exact_at_both_ends():
+    # the test's own check: the loader accepts the file with the breakpoint at either end of its range
+    from difnav_cli.config.rulebase import load_rulebase_text
+    from difnav_cli.tune.yamledit import set_values
+
+    for where in ("d_min.sets.S.points.0", "d_min.sets.TB.points.0", "side_min.sets.B.points.2"):
+        p = one(PAPER, f"fuzzy.inputs.{where}")
+        for x in (p.low, p.high):
+            load_rulebase_text(set_values(PAPER, {p.path: x}))
+
+
+def test_a_gap_gives_an_open_bound_kept_strictly_inside():
+    # S [0.3, 0.8, 1.0] with TS [0, 0, 0.3, 0.6] and M [0.6, 1.0, 1.5]: S.a = 0.6 leaves x = 0.6 in no set
+    # (TS and M are 0 there), so S.a < 0.6; the x10 side (3.0) is brought inside: 0.6 - (0.6 - 0.3) / 10
+    text = edited("S:  {shape: triangle,  points: [0.3, 0.6, 1.0]}", "S:  {shape: triangle,  points: [0.3, 0.8, 1.0]}")
+    approx_param(one(text, "fuzzy.inputs.d_min.sets.S.points.0"), "float", 0.0, 0.57, False, 0.3)
+    assert "high 0.6 is outside what" in error(text, "fuzzy.inputs.d_min.sets.S.points.0=0.1..0.6")
+    p = one(text, "fuzzy.inputs.d_min.sets.S.points.0=0.1..0.59")
+    assert (p.low, p.high) == (0.1, 0.59)
+
+
+def test_a_pinned_breakpoint_is_refused():
+    # the left shoulder [0, 0, 0.3, 0.6]: a > 0 leaves the universe; b > 0 leaves x = 0 in no set
+    for i in (0, 1):
+        assert "has no room to move: its bounds give [0, 0]" in error(PAPER, f"fuzzy.inputs.d_min.sets.TS.points.{i}")
+
+
+def test_breakpoints_tuned_together_keep_the_universe_and_untuned_neighbours():
+    ps = resolve_space(PAPER, "f", [parse_param("fuzzy.inputs.d_min.sets.S.points.1"),
+                                    parse_param("fuzzy.inputs.d_min.sets.M.points.1")])
+    approx_param(ps[0], "float", 0.3, 1.0, False, 0.6)  # S.a and S.c are untuned
+    approx_param(ps[1], "float", 0.6, 1.5, False, 1.0)
+    ps = resolve_space(PAPER, "f", [parse_param("fuzzy.inputs.d_min.sets.S.points")])
+    approx_param(ps[0], "float", 0.0, 5.0, False, 0.3)  # every neighbour tuned: the universe
     text = edited("  max_range: 5.0 ", "  max_range: 4.0 ")
-    approx_param(one(text, "fuzzy.inputs.side_min.sets.TS.points.0"), "float", 0.0, 4.0, False, 0.0)
+    ps = resolve_space(text, "f", [parse_param("fuzzy.inputs.side_min.sets.TB.points")])
+    approx_param(ps[1], "float", 0.0, 4.0, False, 2.2)
 
 
 def test_choices_booleans_and_registered_names():
@@ -298,7 +355,8 @@ def test_low_not_below_high():
     ("controllers.obstacle_avoidance.min_speed_factor=-0.1..0.5", "low -0.1 is outside what"),
     ("controllers.obstacle_avoidance.d_stop=0.1..0.7", "below controllers.obstacle_avoidance.d_slow = 0.6"),
     ("fuzzy.singletons.TS=0..1", "declared > 0"),
-    ("fuzzy.inputs.d_min.sets.S.points.1=0.2..6", "the universe [0, 5] of d_min"),
+    ("fuzzy.inputs.d_min.sets.S.points.1=0.35..6", "high 6 is outside what"),
+    ("fuzzy.inputs.d_min.sets.S.points.1=0.2..0.9", "low 0.2 is outside what"),
     ("fusion.q_v=1e-12..1", "below the loader's smallest plausible magnitude"),
     ("fusion.q_v=1..1e7", "largest plausible magnitude"),
     ("robot.v_max=0.1|2", "choice 2 is outside"),
@@ -363,3 +421,32 @@ def test_wrong_type_in_the_file():
 def test_param_defaults_keep_the_briefs_signature():
     p = Param("a", "float", 0.0, 1.0, False)
     assert (p.choices, p.start) == ((), None)
+
+
+ENDS = {
+    "paper": (PAPER, ["robot.v_max", "robot.w_max", "robot.a_v", "sonar.min_range", "sonar.max_range", "sonar.hold",
+                      "fuzzy.singletons.TS", "fuzzy.singletons.TB", "fusion.q_v", "fusion.prior_information",
+                      "controllers.obstacle_avoidance.d_stop", "controllers.obstacle_avoidance.d_slow",
+                      "controllers.obstacle_avoidance.widen", "controllers.obstacle_avoidance.min_speed_factor",
+                      "controllers.wall_following.v_w", "controllers.corridor.goal_radius",
+                      "controllers.obstacle_avoidance.slow_on", "controllers.obstacle_avoidance.commit",
+                      "fuzzy.conjunction"]),
+    "navigate": (NAVIGATE, ["navigator.lookahead", "navigator.slow_floor", "navigator.planner",
+                            "navigator.occupancy.cone_deg", "navigator.occupancy.threshold",
+                            "navigator.recovery.rotate_speed", "navigator.recovery.max_tries",
+                            "navigator.recovery.widen", "navigator.costmap.inflation"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ENDS))
+def test_every_default_range_end_loads(name):
+    # a value tuned alone at either end of its default range (or at each choice) gives a rule base the
+    # loader accepts: the defaults stay inside what the validation declares
+    from difnav_cli.config.rulebase import load_rulebase_text
+    from difnav_cli.tune.yamledit import set_values
+
+    text, paths = ENDS[name]
+    for path in paths:
+        p = one(text, path)
+        for x in (p.choices if p.kind == "choice" else (p.low, p.high)):
+            load_rulebase_text(set_values(text, {path: x}), f"{path}={x}")

@@ -253,3 +253,28 @@ def test_with_header_leaves_a_users_own_first_comment():
     text = "# my notes\na: 1\n"
     assert with_header(text, ["difnav tune: s"]) == "# difnav tune: s\n\n# my notes\na: 1\n"
     assert re.search(r"# my notes", with_header(with_header(text, ["difnav tune: s"]), ["difnav tune: t"]))
+
+
+def test_comment_after_a_flow_collection_keeps_its_column():
+    out = set_values(PAPER, {"fuzzy.inputs.d_min.sets.TB.points.0": 1.25})
+    old = next(l for l in PAPER.splitlines() if "DESIGN §4's (1.5, 2.2, inf)" in l)
+    new = next(l for l in out.splitlines() if "DESIGN §4's (1.5, 2.2, inf)" in l)
+    assert new == "        TB: {shape: trapezoid, points: [1.25, 2.2, .inf, .inf]}  # DESIGN §4's (1.5, 2.2, inf)"
+    assert new.index("#") == old.index("#")
+    # two values of one line, and a '#' inside a quoted string that is not a comment
+    out = set_values("a: ['x # y', 1, 2]      # c\n", {"a.1": 100, "a.2": 200})
+    assert out == "a: ['x # y', 100, 200]  # c\n"
+
+
+def test_numpy_scalars_are_written_as_their_python_values():
+    np = pytest.importorskip("numpy")
+    out = set_values(SAMPLE, {"a.x": np.float64(0.1), "a.n": np.int64(7), "b.k": np.bool_(True)})
+    got = yaml.safe_load(out)
+    assert same(got["a"]["x"], 0.1) and same(got["a"]["n"], 7) and got["b"]["k"] is True
+    assert format_value(np.float32(0.5)) == "0.5"
+
+
+def test_not_yaml_is_the_loaders_one_line_error():
+    from difnav_cli.config.diagnostics import ConfigError
+    with pytest.raises(ConfigError, match=r"^f\.yaml:\d+:\d+: error\[E001\]: YAML syntax"):
+        set_values("a: [1\n", {"a.0": 2}, "f.yaml")

@@ -34,8 +34,14 @@ would reject anything beyond:
   - the lint's hard limits: robot.v_max <= 1.2 m/s and robot.w_max <= 5.24 rad/s (the Pioneer's
     own), sonar.min_range < sonar.max_range, d_stop < d_slow (the other's value in the file, when
     only one of the pair is tuned);
-  - fuzzy.singletons.* > 0; a membership breakpoint within its input's universe, [0, max_range] m
-    or [0, max_range^2] m^2 with the file's sonar.max_range;
+  - fuzzy.singletons.* > 0;
+  - a membership breakpoint tuned alone in its input: exactly the values the loader accepts with
+    the input's other breakpoints as in the file -- ordered within its set (E101), inside the
+    universe [0, max_range] m or [0, max_range^2] m^2 (E102), every value of the universe in some
+    set (E103). A breakpoint pinned there (the 0, 0 of a left shoulder at the universe's start) is
+    refused. With several breakpoints of one input tuned: the universe, and the nearest untuned
+    breakpoint of the same set each side (E101);
+  - sonar.max_range at least the file's largest untuned breakpoint (E102: sqrt of it for m^2);
   - every float within the loader's plausible magnitudes (|x| <= 1e6, and 0 or |x| >= 1e-9).
 Each side of the default range is
   - an inclusive declared bound (ge / le / a universe / the Pioneer's limit) where there is one;
@@ -54,10 +60,10 @@ Explicit ranges are checked against the same hard bounds (not the speed caps, wh
 low < high, within the declared bounds, low > 0 for ':log', whole numbers for an int, and a
 choice's values among the declared choices. A range need not contain the file's value.
 
-Not expressible as independent bounds, so left to the loader when a trial is built: breakpoints of
-one set stay ordered (E101) and cover the universe (E103) only if their ranges keep them so; the
-singletons' increasing order is a warning (W108); two tuned members of a cross-limited pair
-(d_stop, d_slow; min_range, max_range) may cross.
+Not expressible as independent bounds, so left to the loader when a trial is built: several tuned
+breakpoints of one input may cross or open a gap (E101, E103), or leave the universe of a tuned
+sonar.max_range (E102); two tuned members of a cross-limited pair (d_stop, d_slow; min_range,
+max_range) may cross; the singletons' increasing order is only a warning (W108).
 
 API
 ---
@@ -78,13 +84,11 @@ from typing import Sequence
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from difnav_cli.config.reader import MAX_MAGNITUDE, MIN_MAGNITUDE  # the loader's plausible magnitudes
 from difnav_cli.config.yamlnodes import load_yaml_text, node_kind, node_position, scalar_value, shorten
 from difnav_cli.errors import DifnavError
 from difnav_cli.registry import suggest
 from difnav_cli.tune.yamledit import describe_miss, find_node
-
-#: The loader's plausible magnitudes of a float (config/reader.py MAX_MAGNITUDE, MIN_MAGNITUDE).
-from difnav_cli.config.reader import MAX_MAGNITUDE, MIN_MAGNITUDE  # noqa: E402
 
 FLOAT, INT, CHOICE = "float", "int", "choice"
 _NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
@@ -290,8 +294,11 @@ def _spec(root: Node, segments: Sequence[str], tuned: set[str]) -> _Spec | str:
         max_range = _file_number(root, ["sonar", "max_range"], SonarParams().max_range)
         hi = max_range if INPUT_UNITS[seg[2]] == "m" else max_range ** 2
         label = f"the universe [0, {hi:g}] of {seg[2]}"
-        return _Spec("float", (_Bound("low", 0.0, True, label), _Bound("high", float(hi), True, label),
-                               *_magnitude()), unit=INPUT_UNITS[seg[2]])
+        bounds = [_Bound("low", 0.0, True, label), _Bound("high", float(hi), True, label), *_magnitude()]
+        others = [t for t in tuned if t.startswith(f"fuzzy.inputs.{seg[2]}.") and t != ".".join(seg)]
+        room = None if others else _breakpoint_room(root, seg, float(hi))
+        bounds += room if room is not None else _neighbours(root, seg, tuned)
+        return _Spec("float", tuple(bounds), unit=INPUT_UNITS[seg[2]])
     if len(seg) < 2:
         return "not a parameter"
     cls = _block_class(root, seg[:-1])
@@ -322,9 +329,11 @@ def _spec(root: Node, segments: Sequence[str], tuned: set[str]) -> _Spec | str:
         bounds += _magnitude()
     dotted = ".".join(seg)
     if dotted == "robot.v_max":
-        bounds.append(_Bound("high", PIONEER_V_LIMIT, True, f"the Pioneer's own limit {PIONEER_V_LIMIT:g} m/s (E111)"))
+        bounds.append(_Bound("high", PIONEER_V_LIMIT, True,
+                             f"the Pioneer's own limit {PIONEER_V_LIMIT:g} m/s (E111)"))
     if dotted == "robot.w_max":
-        bounds.append(_Bound("high", PIONEER_W_LIMIT, True, f"the Pioneer's own limit {PIONEER_W_LIMIT:.4g} rad/s (E111)"))
+        bounds.append(_Bound("high", PIONEER_W_LIMIT, True,
+                             f"the Pioneer's own limit {PIONEER_W_LIMIT:.4g} rad/s (E111)"))
     block = ".".join(seg[:-1])
     pairs = {("sonar", "min_range"): ("max_range", "high"), ("sonar", "max_range"): ("min_range", "low")}
     if "d_stop" in fields and "d_slow" in fields:
@@ -336,6 +345,8 @@ def _spec(root: Node, segments: Sequence[str], tuned: set[str]) -> _Spec | str:
         v = _file_number(root, seg[:-1] + [other[0]], default)
         word = "below" if other[1] == "high" else "above"
         bounds.append(_Bound(other[1], float(v), False, f"{word} {block}.{other[0]} = {v:g} (E111)"))
+    if dotted == "sonar.max_range":
+        bounds += _largest_breakpoint(root, tuned)
     if seg[0] in ("controllers", "fusion", "navigator") and unit in ("m/s", "rad/s"):
         name = "v_max" if unit == "m/s" else "w_max"
         if f"robot.{name}" in tuned:
@@ -346,6 +357,137 @@ def _spec(root: Node, segments: Sequence[str], tuned: set[str]) -> _Spec | str:
             label = f"robot.{name} = {cap:g}"
         bounds.append(_Bound("high", float(cap), True, label, hard=False))
     return _Spec("int" if hint is int else "float", tuple(bounds), unit=unit)
+
+
+def _points(root: Node) -> list[tuple[str, str, list]]:
+    """(input name, set name, the breakpoint nodes) of every set in the file."""
+    out = []
+    inputs = find_node(root, ["fuzzy", "inputs"]).node
+    for ik, inode in inputs.value if isinstance(inputs, MappingNode) else ():
+        sets = find_node(inode, ["sets"]).node
+        for sk, snode in sets.value if isinstance(sets, MappingNode) else ():
+            pts = find_node(snode, ["points"]).node
+            if isinstance(pts, SequenceNode) and isinstance(ik, ScalarNode) and isinstance(sk, ScalarNode):
+                out.append((ik.value, sk.value, list(pts.value)))
+    return out
+
+
+def _finite(node: Node) -> float | None:
+    v = _scalar(node)
+    if isinstance(v, str) and _NUMBER.fullmatch(v):
+        v = float(v)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        return None
+    return float(v)
+
+
+def _neighbours(root: Node, seg: list[str], tuned: set[str]) -> list[_Bound]:
+    """E101: a set's breakpoints are non-decreasing, so an untuned neighbour in the file bounds a
+    breakpoint (the nearest untuned one each side; tuned neighbours may cross, left to the loader)."""
+    base = ".".join(seg[:-1])
+    index = int(seg[-1])
+    pts = find_node(root, seg[:-1]).node
+    if not isinstance(pts, SequenceNode):
+        return []
+    out = []
+    for side, order in (("low", range(index - 1, -1, -1)), ("high", range(index + 1, len(pts.value)))):
+        for j in order:
+            if f"{base}.{j}" in tuned:
+                continue
+            v = _finite(pts.value[j])
+            if v is not None:
+                word = "at least" if side == "low" else "at most"
+                out.append(_Bound(side, v, True, f"{word} breakpoint {j} = {v:g} of the set (E101)"))
+            break
+    return out
+
+
+def _breakpoint_room(root: Node, seg: list[str], hi: float) -> list[_Bound] | None:
+    """The exact interval of values the loader accepts for one breakpoint, the input's other
+    breakpoints as in the file: ordered within its set (E101), inside the universe (E102), and every
+    value of the universe in some set (E103). None when the input cannot be read (the loader reports it).
+
+    Validity can only change where the breakpoint meets another one or the universe's ends (it depends
+    on the order of the breakpoints alone), so testing those values and one point between each
+    neighbouring pair is exact."""
+    from difnav_cli.config.lint import coverage_gaps
+    from difnav_cli.fuzzy.membership import SHAPES
+
+    sets_node = find_node(root, seg[:4]).node
+    if not isinstance(sets_node, MappingNode):
+        return None
+    sets, target = [], None
+    for k, snode in sets_node.value:
+        shape = _scalar(find_node(snode, ["shape"]).node)
+        pts = find_node(snode, ["points"]).node
+        if not isinstance(shape, str) or shape not in SHAPES or not isinstance(pts, SequenceNode):
+            return None
+        values = [_scalar(n) for n in pts.value]
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
+            return None
+        if isinstance(k, ScalarNode) and k.value == seg[4]:
+            target = len(sets)
+        sets.append((SHAPES.get(shape), [float(v) for v in values]))
+    index = int(seg[6])
+    if target is None or index >= len(sets[target][1]):
+        return None
+    v = sets[target][1][index]
+
+    def valid(x: float) -> bool:
+        shapes = []
+        for i, (cls, pts) in enumerate(sets):
+            pts = list(pts)
+            if i == target:
+                pts[index] = x
+            if cls.validate(pts) is not None or any(math.isfinite(p) and not 0.0 <= p <= hi for p in pts):
+                return False
+            shapes.append(cls(pts))
+        return not coverage_gaps(shapes, (0.0, hi))
+
+    if not valid(v):
+        return None
+    marks = sorted({0.0, hi} | {p for i, (_, pts) in enumerate(sets) for j, p in enumerate(pts)
+                                if math.isfinite(p) and 0.0 <= p <= hi and (i, j) != (target, index)} | {v})
+    at = marks.index(v)
+    label = "with the other breakpoints as in the file (E101-E103)"
+    out = []
+    for side, step in (("low", -1), ("high", 1)):
+        k, bound = at, _Bound(side, v, True, f"{'lowest' if side == 'low' else 'highest'} value accepted {label}")
+        while 0 <= k + step < len(marks):
+            between, nxt = 0.5 * (marks[k] + marks[k + step]), marks[k + step]
+            if not valid(between):
+                break
+            if not valid(nxt):
+                bound = _Bound(side, nxt, False, f"{'above' if side == 'low' else 'below'} {nxt:g}: the values "
+                                                 f"accepted {label}")
+                break
+            k += step
+            bound = _Bound(side, nxt, True, f"{'lowest' if side == 'low' else 'highest'} value accepted {label}")
+        out.append(bound)
+    return out
+
+
+def _largest_breakpoint(root: Node, tuned: set[str]) -> list[_Bound]:
+    """E102: every finite breakpoint lies in its input's universe, [0, max_range] m or
+    [0, max_range^2] m^2, so the file's largest (untuned) one bounds sonar.max_range from below."""
+    from difnav_cli.config.rulebase import INPUT_UNITS
+
+    need, where = 0.0, ""
+    for inp, sname, nodes in _points(root):
+        for j, node in enumerate(nodes):
+            v = _finite(node)
+            if v is None or f"fuzzy.inputs.{inp}.sets.{sname}.points.{j}" in tuned:
+                continue
+            r = v
+            if INPUT_UNITS.get(inp) == "m^2":
+                r = math.sqrt(v)
+                while r * r < v:  # the loader compares v with max_range ** 2: round up, never down
+                    r = math.nextafter(r, math.inf)
+            if r > need:
+                need, where = r, f"{inp}.{sname}"
+    if not where:
+        return []
+    return [_Bound("low", need, True, f"the largest breakpoint (of {where}) needs at least {need:g} m (E102)")]
 
 
 def _file_number(root: Node, segments: list[str], default: float) -> float:
@@ -543,6 +685,10 @@ class _Space:
                                                    f"whole numbers; give a range")
             low, high = low_i, high_i
             log = log and low >= 1
+        elif not low < high:
+            raise self.fail(t.node, t.request, f"'{t.path}' has no room to move: its bounds give [{low:g}, {high:g}] "
+                                               f"({low_why if low_why == high_why else low_why + '; ' + high_why}); "
+                                               f"tune it together with what pins it")
         origin = low_why if low_why == high_why else f"low {low_why}, high {high_why}"
         return low, high, origin, log
 

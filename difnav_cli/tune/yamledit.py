@@ -170,16 +170,46 @@ def set_values(text: str, values: Mapping[str, object], path: str = "<string>") 
 
 
 def _keep_comment_column(text: str, start: int, end: int, new_len: int) -> str:
-    """The text after the old value, with the spaces before a same-line comment resized so the
-    comment keeps its column (at least one space is kept)."""
+    """The text after the old value, with the spaces before the comment that ends its line (if any)
+    resized by the change in length, so the comment keeps its column (at least one space stays)."""
     rest = text[end:]
     if "\n" in text[start:end]:
         return rest
-    m = re.match(r"( +)#", rest)
-    if m is None:
+    eol = rest.find("\n")
+    line = rest if eol < 0 else rest[:eol]
+    hash_at = _comment_start(line)
+    if hash_at is None:
         return rest
-    spaces = len(m.group(1)) - (new_len - (end - start))
-    return " " * max(1, spaces) + rest[len(m.group(1)):]
+    gap_start = len(line[:hash_at].rstrip(" "))
+    if gap_start == hash_at:  # a tab before the comment: leave it
+        return rest
+    spaces = (hash_at - gap_start) - (new_len - (end - start))
+    return rest[:gap_start] + " " * max(1, spaces) + rest[hash_at:]
+
+
+def _comment_start(line: str) -> int | None:
+    """Index of the '#' that starts a comment in the rest of a line (after a value: the flow
+    punctuation, other scalars, quoted strings), or None."""
+    quote = None
+    i = 0
+    while i < len(line):
+        c = line[i]
+        if quote == "'":
+            if c == "'" and line[i + 1:i + 2] == "'":
+                i += 1  # '' is an escaped quote
+            elif c == "'":
+                quote = None
+        elif quote == '"':
+            if c == "\\":
+                i += 1
+            elif c == '"':
+                quote = None
+        elif c in "'\"":
+            quote = c
+        elif c == "#" and i > 0 and line[i - 1] in " \t":
+            return i
+        i += 1
+    return None
 
 
 def _same(a: object, b: object) -> bool:
@@ -189,7 +219,8 @@ def _same(a: object, b: object) -> bool:
 
 
 def _verify(text: str, path: str, values: Mapping[str, object]) -> None:
-    root = load_yaml_text(text, path).root
+    # libyaml where present: this pass reads values only, no limits or marks are needed from it
+    root = yaml.compose(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     for dotted, value in values.items():
         node = find_node(root, split_path(dotted)).node
         got = scalar_value(node) if isinstance(node, ScalarNode) else node
@@ -199,10 +230,9 @@ def _verify(text: str, path: str, values: Mapping[str, object]) -> None:
 
 
 def _plain(value: object) -> object:
-    """A numpy scalar as the Python scalar it holds; anything else unchanged."""
-    item = getattr(value, "item", None)
-    if item is not None and not isinstance(value, (bool, int, float, str)):
-        return item()
+    """A numpy scalar (np.float64, np.int64, np.bool_) as the Python scalar it holds; else ``value``."""
+    if type(value) not in (bool, int, float, str, type(None)) and hasattr(value, "item"):
+        return value.item()
     return value
 
 
