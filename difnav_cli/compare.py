@@ -74,7 +74,8 @@ def _world_here(job: Job) -> str:
     return str(resolve_world(job.builtin_world))
 
 
-def _builtin_name(world: str) -> str | None:
+def builtin_name(world: str) -> str | None:
+    """The built-in name of a world path (its file name), or None when the path is not a built-in."""
     from difnav_cli.builtins import builtin_dir
 
     path = Path(world).resolve()
@@ -93,7 +94,7 @@ def run_job(job: Job) -> RunResult:
 
 def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,
               goal: str | None = None, start: str | None = None) -> list[Job]:
-    builtin = {w: _builtin_name(w) for w in worlds}
+    builtin = {w: builtin_name(w) for w in worlds}
     return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start, builtin_world=builtin[w])
             for w in worlds for f in fusions for s in range(seeds)]
 

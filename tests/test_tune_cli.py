@@ -137,3 +137,19 @@ def test_pareto_prints_the_front_and_plot_is_drawn(tmp_path):
                 cwd=tmp_path)
     assert "Pareto front" in proc.stdout
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+from dask_cluster import dask_address  # noqa: E402,F401 -- a fixture
+
+
+def test_a_study_on_a_dask_cluster_equals_the_local_one(tmp_path, dask_address):  # noqa: F811
+    local, remote = tmp_path / "l", tmp_path / "r"
+    local.mkdir()
+    remote.mkdir()
+    args = [a for a in ARGS if a not in ("--jobs", "1")]
+    tune(PAPER, *args, "--jobs", "2", "--trials", "5", "--out", local / "t.yaml", cwd=local)
+    tune(PAPER, *args, "--trials", "5", "--out", remote / "t.yaml", "--scheduler", dask_address, cwd=remote)
+    assert values(local / "t.yaml") == values(remote / "t.yaml")
+    assert body(local / "t.yaml") == body(remote / "t.yaml")
+    score = [ln for ln in (local / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
+    assert score == [ln for ln in (remote / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]

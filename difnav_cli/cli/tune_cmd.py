@@ -86,6 +86,13 @@ def tune(
             raise DifnavError(f"unknown --sampler '{sampler}' (one of {', '.join(st.SAMPLERS)})", exit_code=2)
         if prune not in st.PRUNERS:
             raise DifnavError(f"unknown --prune '{prune}' (one of {', '.join(st.PRUNERS)})", exit_code=2)
+        if scheduler is not None and jobs is not None:
+            raise DifnavError("--jobs sets local worker processes; with --scheduler the cluster's workers run "
+                              "the episodes: give one or the other", exit_code=2)
+        if scheduler is not None:
+            from difnav_cli.executors import check_scheduler_address
+
+            check_scheduler_address(scheduler)
         st._optuna()  # the missing-package line before any work
         rules_path = rules_file(rules)
         rb = load_rules(rules_path)

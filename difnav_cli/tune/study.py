@@ -244,10 +244,11 @@ class Tuner:
 
     # -- episodes -------------------------------------------------------------------------------
     def _jobs(self, text: str, worlds: Sequence[str], seeds: Sequence[int]):
-        from difnav_cli.compare import Job
+        from difnav_cli.compare import Job, builtin_name
 
         fusion = self.config.fusion or "dif"
-        return [Job(w, fusion, s, self.config.rules_path, rules_text=text)
+        # a built-in world travels by name too: a cluster node loads its own installed copy
+        return [Job(w, fusion, s, self.config.rules_path, rules_text=text, builtin_world=builtin_name(w))
                 for w, s in obj.seeds_order(worlds, seeds)]
 
     def run_episodes(self, text: str, worlds: Sequence[str], seeds: Sequence[int],
@@ -259,7 +260,9 @@ class Tuner:
         jobs = self._jobs(text, worlds, seeds)
         got: dict[int, Any] = {}
         ordered: list = []
-        gen = self.executor.imap_unordered(self.episode or run_job, jobs)
+        # Few in flight: a pruned trial discards what is running (2 workers: at most 3 episodes wasted).
+        gen = self.executor.imap_unordered(self.episode or run_job, jobs,
+                                           in_flight=max(2, int(getattr(self.executor, "workers", 1)) + 1))
         try:
             for idx, res in gen:
                 got[idx] = res
