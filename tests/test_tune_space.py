@@ -450,3 +450,15 @@ def test_every_default_range_end_loads(name):
         p = one(text, path)
         for x in (p.choices if p.kind == "choice" else (p.low, p.high)):
             load_rulebase_text(set_values(text, {path: x}), f"{path}={x}")
+
+
+def test_a_value_that_cannot_be_written_in_place_is_refused_when_resolving():
+    text = edited("  q_v: 1.0 ", "  q_v: &q 1.0 ")
+    text = edited("  q_w: 1.0 ", "  q_w: *q ", text)
+    assert "anchored or aliased" in error(text, "fusion.q_v")
+    assert "anchored or aliased" in error(text, "fusion.q_w")
+
+
+def test_an_index_has_one_spelling():
+    assert "expected an index 0..2, but got '01'" in error(PAPER, "fuzzy.inputs.d_min.sets.S.points.01")
+    assert "expected an index 0..2, but got '²'" in error(PAPER, "fuzzy.inputs.d_min.sets.S.points.²")

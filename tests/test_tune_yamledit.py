@@ -278,3 +278,13 @@ def test_not_yaml_is_the_loaders_one_line_error():
     from difnav_cli.config.diagnostics import ConfigError
     with pytest.raises(ConfigError, match=r"^f\.yaml:\d+:\d+: error\[E001\]: YAML syntax"):
         set_values("a: [1\n", {"a.0": 2}, "f.yaml")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=20), st.text(max_size=20))
+def test_any_string_reads_back_in_block_and_flow_context(block, flow):
+    out = set_values(SAMPLE, {"a.s": block, "a.flow.shape": flow})
+    want = yaml.safe_load(SAMPLE)
+    want["a"]["s"], want["a"]["flow"]["shape"] = block, flow
+    assert yaml.safe_load(out) == want
+    assert comment_lines(out) == comment_lines(SAMPLE)

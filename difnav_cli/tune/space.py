@@ -88,7 +88,7 @@ from difnav_cli.config.reader import MAX_MAGNITUDE, MIN_MAGNITUDE  # the loader'
 from difnav_cli.config.yamlnodes import load_yaml_text, node_kind, node_position, scalar_value, shorten
 from difnav_cli.errors import DifnavError
 from difnav_cli.registry import suggest
-from difnav_cli.tune.yamledit import describe_miss, find_node
+from difnav_cli.tune.yamledit import describe_miss, find_node, set_values
 
 FLOAT, INT, CHOICE = "float", "int", "choice"
 _NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
@@ -771,7 +771,11 @@ def resolve_space(text: str, path: str, requests: Sequence[ParamRequest]) -> tup
                 by_group[t.path] = r
             chosen.append(t)
     tuned = {t.path for t in chosen}
-    return tuple(space.param(t, tuned) for t in chosen)
+    params = tuple(space.param(t, tuned) for t in chosen)
+    # the values must be writable in place too: an anchored, aliased, tagged or block-scalar value is
+    # refused here, with its position, rather than at the first trial
+    set_values(text, {p.path: p.start for p in params}, path)
+    return params
 
 
 def _fmt(x: object) -> str:

@@ -14,7 +14,8 @@ API
     explicit tag and is not a block scalar (``|``/``>``); otherwise ``DifnavError`` (exit 2) with
     file:line:col. Where the old value is followed on its line by spaces and a comment, the comment
     stays in its column when the new text allows. The result is re-read and each path checked to
-    hold exactly its new value.
+    hold exactly its new value. Text that is not YAML raises the loader's ``ConfigError`` (E001...).
+    Types are the caller's: an int field must be given an int (the search space gives ints for them).
 ``format_value(value) -> str``
     YAML text of a value: floats round-trip exactly (``repr``, the shortest text that reads back as
     the same float), with a dot in the mantissa ('1.0e-05': YAML 1.1 reads '1e-05' as a string),
@@ -50,6 +51,8 @@ HEADER_MARK = "difnav tune:"
 _PLAIN_STR = re.compile(r"[A-Za-z_][A-Za-z0-9_./^-]*")
 _RESOLVER = yaml.resolver.Resolver()
 _STR_TAG = "tag:yaml.org,2002:str"
+# A sequence index as a path segment: one spelling per item ('01' would name item 1 a second way).
+_INDEX = re.compile(r"0|[1-9][0-9]*")
 
 
 @dataclass(frozen=True)
@@ -80,7 +83,7 @@ def find_node(root: Node, segments: Sequence[str]) -> Lookup:
                 if isinstance(k, ScalarNode) and k.value == seg:
                     nxt = v
                     break
-        elif isinstance(node, SequenceNode) and seg.isdigit() and int(seg) < len(node.value):
+        elif isinstance(node, SequenceNode) and _INDEX.fullmatch(seg) and int(seg) < len(node.value):
             nxt = node.value[int(seg)]
         if nxt is None:
             return Lookup(None, node, depth)
