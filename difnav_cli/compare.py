@@ -32,8 +32,11 @@ class Job:
     #: The rule base's YAML text, when it is not the file at ``rules`` (a tuning trial's edited copy;
     #: ``rules`` then only names it in diagnostics). Text, so that a cluster node needs no shared file.
     rules_text: str | None = None
-    #: The built-in's name when ``world`` is a built-in (``office``): a cluster node whose difnav is
-    #: installed elsewhere has no file at ``world`` and loads its own copy of that built-in.
+    #: ``world`` as an absolute path on the machine that made the job: a cluster node's worker runs in
+    #: a folder of its own, where a relative ``world`` means nothing (a shared file system keeps this one).
+    world_path: str | None = None
+    #: The built-in's file name when ``world`` is a built-in (``office.yaml``): a cluster node whose
+    #: difnav is installed elsewhere has no file at ``world_path`` and loads its own copy of that built-in.
     builtin_world: str | None = None
 
 
@@ -65,10 +68,11 @@ def _rules(path: str, text: str | None = None):
 
 
 def _world_here(job: Job) -> str:
-    """The job's world file on this machine: its path, or for a built-in that is not there (a cluster
-    node with difnav installed in another folder) this machine's built-in of that name."""
-    if job.builtin_world is None or os.path.exists(job.world):
-        return job.world
+    """The job's world file on this machine: its absolute path, or for a built-in that is not there (a
+    cluster node with difnav installed in another folder) this machine's built-in of that name."""
+    path = job.world_path or job.world
+    if job.builtin_world is None or os.path.exists(path):
+        return path
     from difnav_cli.builtins import resolve_world
 
     return str(resolve_world(job.builtin_world))
@@ -95,7 +99,8 @@ def run_job(job: Job) -> RunResult:
 def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,
               goal: str | None = None, start: str | None = None) -> list[Job]:
     builtin = {w: builtin_name(w) for w in worlds}
-    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start, builtin_world=builtin[w])
+    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start,
+                world_path=os.path.abspath(w), builtin_world=builtin[w])
             for w in worlds for f in fusions for s in range(seeds)]
 
 

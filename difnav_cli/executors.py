@@ -159,6 +159,22 @@ def _quiet_distributed() -> None:
             logger.setLevel(logging.WARNING)
 
 
+@contextlib.contextmanager
+def _silenced(prefix: str) -> Iterator[None]:
+    """No log record below CRITICAL from the ``prefix`` loggers within the block (their own levels,
+    which a parent's does not override, are put back after it)."""
+    names = [n for n in list(logging.root.manager.loggerDict) if n == prefix or n.startswith(prefix + ".")]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
 def _import_distributed():
     try:
         import distributed
@@ -241,6 +257,8 @@ class DaskExecutor(Executor):
 
     def _job_error(self, exc: BaseException) -> DifnavError:
         code = getattr(exc, "exit_code", 2) if isinstance(exc, DifnavError) else 2
+        if "connection-lost" in str(getattr(exc, "reason", "") or ""):  # FutureCancelledError: scheduler gone
+            return DifnavError(f"lost the connection to the Dask scheduler at {self.address}", exit_code=2)
         if isinstance(exc, DifnavError):
             return DifnavError(f"on the Dask cluster at {self.address}: {_first_line(exc)}", exit_code=code)
         return DifnavError(f"a job failed on the Dask cluster at {self.address}: {type(exc).__name__}: "
@@ -280,16 +298,10 @@ class DaskExecutor(Executor):
                 pending.clear()
 
     def _close_client(self) -> None:
-        # Closing a client whose scheduler is gone logs a reconnect error and a traceback; the user
-        # has had the one line that matters.
-        quiet = logging.getLogger("distributed")
-        level = quiet.level
-        quiet.setLevel(logging.CRITICAL)
-        try:
-            with contextlib.suppress(Exception):
-                self._client.close(timeout=2)
-        finally:
-            quiet.setLevel(level)
+        # Closing a client whose scheduler is gone logs its cancelled reconnect as an ERROR with a
+        # traceback; the user has had the one line that matters.
+        with _silenced("distributed"), contextlib.suppress(Exception):
+            self._client.close(timeout=2)
 
     def close(self, interrupted: bool = False) -> None:  # noqa: ARG002 -- remote threads cannot be killed
         client = getattr(self, "_client", None)

@@ -91,9 +91,18 @@ def test_a_built_in_world_missing_at_its_path_loads_this_nodes_copy():
     here = str(resolve_world("short"))
     (job,) = make_jobs([here], ["dif"], 1, PAPER)
     assert job.builtin_world == "short.yaml"
-    elsewhere = dataclasses.replace(job, world="/opt/other-install/difnav_cli/data/worlds/short.yaml")
+    other = "/opt/other-install/difnav_cli/data/worlds/short.yaml"
+    elsewhere = dataclasses.replace(job, world=other, world_path=other)
     got, want = run_job(elsewhere), run_job(job)
     assert (got.outcome, got.indexes) == (want.outcome, want.indexes) and got.world == elsewhere.world
     assert make_jobs([TINY], ["dif"], 1, PAPER)[0].builtin_world is None  # not a built-in: its path only
     with pytest.raises(DifnavError, match="no such file"):  # without the name: an error, not some other world
         run_job(Job("/opt/other-install/difnav_cli/data/worlds/short.yaml", "dif", 0, PAPER))
+
+
+def test_a_relative_world_is_found_from_a_worker_in_another_folder(tmp_path, monkeypatch):
+    (job,) = make_jobs([TINY], ["dif"], 1, str(Path(PAPER).resolve()))
+    want = run_job(job)
+    monkeypatch.chdir(tmp_path)  # a Dask worker's folder is its own
+    got = run_job(job)
+    assert (got.world, got.outcome, got.indexes) == (TINY, want.outcome, want.indexes)

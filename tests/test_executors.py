@@ -126,3 +126,13 @@ def test_without_distributed_the_error_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     with pytest.raises(DifnavError, match=r"pip install 'difnav\[cluster\]'"):
         open_executor(2, f"tcp://127.0.0.1:{free_port()}")
+
+
+def test_a_lost_scheduler_is_told_as_such():
+    distributed = pytest.importorskip("distributed")
+    ex = DaskExecutor.__new__(DaskExecutor)  # only its address: no cluster needed to word the error
+    ex.address = "tcp://10.0.0.5:8786"
+    lost = distributed.client.FutureCancelledError("run_job-1", "scheduler-connection-lost")
+    assert str(ex._job_error(lost)) == "lost the connection to the Dask scheduler at tcp://10.0.0.5:8786"
+    other = distributed.client.FutureCancelledError("run_job-1", "cancelled-by-user")
+    assert str(ex._job_error(other)).startswith("a job failed on the Dask cluster at tcp://10.0.0.5:8786: FutureCancelledError")

@@ -42,6 +42,17 @@ def _labels(worlds: list[str]) -> dict[str, str]:
     return label
 
 
+def _keep(out: Path | None, finished: list, job_list: list) -> None:
+    """--out with every run finished before an error ended the others (a lost Dask scheduler)."""
+    from difnav_cli.compare import aggregate, job_order, write_results
+
+    if out is not None and finished:
+        try:
+            write_results(out, sorted(finished, key=job_order(job_list)), aggregate(finished), len(job_list))
+        except DifnavError:
+            pass  # the error that ended the runs is the one to tell
+
+
 def compare(
     worlds: Optional[List[Path]] = typer.Option(
         None, "--world", "-w", metavar="WORLD", help="World file or built-in name; repeat the option, or give more worlds after the options."),
@@ -163,7 +174,11 @@ def compare(
 
         try:
             with cli_errors():  # an unreachable scheduler, a job that failed on the cluster: one line
-                results, interrupted = run_jobs(job_list, workers, on_done=on_done, scheduler=scheduler)
+                try:
+                    results, interrupted = run_jobs(job_list, workers, on_done=on_done, scheduler=scheduler)
+                except DifnavError:
+                    _keep(out, finished, job_list)
+                    raise
         except KeyboardInterrupt:  # before the runs started, or between two of them
             from difnav_cli.compare import job_order
 
