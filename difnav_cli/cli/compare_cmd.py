@@ -67,7 +67,7 @@ def compare(
         help="Run the episodes on the Dask cluster whose scheduler is there (`dask scheduler`; docs/CLUSTER.md) "
              "instead of local processes; its workers set the parallelism, so --jobs is refused. The rule base "
              "travels as text; worlds go by path: built-ins, or files at the same path on every worker. "
-             "Needs pip install 'difnav[cluster]'."),
+             "Needs pip install 'difnav\\[cluster]'."),
     rules: Optional[Path] = typer.Option(None, "--rules", "-r", help="Rule base (default: rules/paper.yaml)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Write every run to FILE.csv or FILE.json (checked before the runs start)."),
     goal: Optional[str] = typer.Option(None, "--goal", "-g", help="Goal of every world: a named goal (any letter case) or X,Y (m); .map worlds need one."),
