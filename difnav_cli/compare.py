@@ -32,12 +32,19 @@ class Job:
     #: The rule base's YAML text, when it is not the file at ``rules`` (a tuning trial's edited copy;
     #: ``rules`` then only names it in diagnostics). Text, so that a cluster node needs no shared file.
     rules_text: str | None = None
-    #: ``world`` as an absolute path on the machine that made the job: a cluster node's worker runs in
-    #: a folder of its own, where a relative ``world`` means nothing (a shared file system keeps this one).
+    #: ``world`` as an absolute path on the machine that made the job (filled in when not given): a
+    #: cluster node's worker runs in a folder of its own, where a relative ``world`` means nothing.
     world_path: str | None = None
-    #: The built-in's file name when ``world`` is a built-in (``office.yaml``): a cluster node whose
-    #: difnav is installed elsewhere has no file at ``world_path`` and loads its own copy of that built-in.
+    #: The built-in's file name when ``world`` is a built-in (``office.yaml``; filled in): a cluster node
+    #: whose difnav is installed elsewhere has no file at ``world_path`` and loads its own copy of it.
     builtin_world: str | None = None
+
+    def __post_init__(self) -> None:
+        # Here, on the machine that made the job (unpickling on a worker does not call this).
+        if self.world_path is None:
+            object.__setattr__(self, "world_path", os.path.abspath(self.world))
+        if self.builtin_world is None:
+            object.__setattr__(self, "builtin_world", builtin_name(self.world))
 
 
 @dataclass(frozen=True)
@@ -98,9 +105,7 @@ def run_job(job: Job) -> RunResult:
 
 def make_jobs(worlds: Sequence[str], fusions: Sequence[str], seeds: int, rules: str, plot_world: str | None = None,
               goal: str | None = None, start: str | None = None) -> list[Job]:
-    builtin = {w: builtin_name(w) for w in worlds}
-    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start,
-                world_path=os.path.abspath(w), builtin_world=builtin[w])
+    return [Job(w, f, s, rules, keep_path=(w == plot_world and s == 0), goal=goal, start=start)
             for w in worlds for f in fusions for s in range(seeds)]
 
 

@@ -96,7 +96,9 @@ def test_a_built_in_world_missing_at_its_path_loads_this_nodes_copy():
     got, want = run_job(elsewhere), run_job(job)
     assert (got.outcome, got.indexes) == (want.outcome, want.indexes) and got.world == elsewhere.world
     assert make_jobs([TINY], ["dif"], 1, PAPER)[0].builtin_world is None  # not a built-in: its path only
-    with pytest.raises(DifnavError, match="no such file"):  # without the name: an error, not some other world
+    # a Job made by hand knows its built-in too (difnav tune makes its own)
+    assert Job(here, "dif", 0, PAPER).builtin_world == "short.yaml"
+    with pytest.raises(DifnavError, match="no such file"):  # a path outside the built-ins: an error, not some other world
         run_job(Job("/opt/other-install/difnav_cli/data/worlds/short.yaml", "dif", 0, PAPER))
 
 
