@@ -86,12 +86,14 @@ def _pid(_item):
 
 def test_the_local_pool_keeps_its_processes_between_calls():
     with open_executor(2) as ex:
-        first = {pid for _, pid in ex.imap_unordered(_pid, range(8))}
+        ran = {pid for _, pid in ex.imap_unordered(_pid, range(8))}
+        pool = set(ex._pool._processes)  # the worker processes (pids) the first call started
         gen = ex.imap_unordered(_pid, range(8))
         next(gen)
         gen.close()
-        second = {pid for _, pid in ex.imap_unordered(_pid, range(8))}
-    assert os.getpid() not in first and len(first) <= 2 and second <= first
+        ran |= {pid for _, pid in ex.imap_unordered(_pid, range(8))}
+        assert set(ex._pool._processes) == pool  # after an early close: the same two processes, no new ones
+    assert len(pool) == 2 and os.getpid() not in pool and ran <= pool
 
 
 def test_the_cluster_has_as_many_workers_as_threads(dask_address):  # noqa: F811
