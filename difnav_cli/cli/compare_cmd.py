@@ -63,7 +63,7 @@ def compare(
     seeds: int = typer.Option(10, "--seeds", min=1, help="Seeds per world and strategy (0..N-1)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", min=1, help="Worker processes (default: all cores; never more than the runs). Not with --scheduler."),
     scheduler: Optional[str] = typer.Option(
-        None, "--scheduler", metavar="tcp://HOST:PORT",
+        None, "--scheduler", metavar="tcp://HOST:8786",
         help="Run the episodes on the Dask cluster whose scheduler is there (`dask scheduler`; docs/CLUSTER.md) "
              "instead of local processes; its workers set the parallelism, so --jobs is refused. The rule base "
              "travels as text; worlds go by path: built-ins, or files at the same path on every worker. "
