@@ -78,8 +78,16 @@ def _world_here(job: Job) -> str:
     """The job's world file on this machine: its absolute path, or for a built-in that is not there (a
     cluster node with difnav installed in another folder) this machine's built-in of that name."""
     path = job.world_path or job.world
-    if job.builtin_world is None or os.path.exists(path):
+    if os.path.exists(path):
         return path
+    if job.builtin_world is None:
+        # only on another machine than the one that checked the worlds: a cluster node
+        import socket
+
+        from difnav_cli.errors import DifnavError
+
+        raise DifnavError(f"{path}: no such file on {socket.gethostname()} (a world sent to a cluster must be "
+                          "a built-in or a file at the same path on every worker)", exit_code=2)
     from difnav_cli.builtins import resolve_world
 
     return str(resolve_world(job.builtin_world))

@@ -98,7 +98,7 @@ def test_a_built_in_world_missing_at_its_path_loads_this_nodes_copy():
     assert make_jobs([TINY], ["dif"], 1, PAPER)[0].builtin_world is None  # not a built-in: its path only
     # a Job made by hand knows its built-in too (difnav tune makes its own)
     assert Job(here, "dif", 0, PAPER).builtin_world == "short.yaml"
-    with pytest.raises(DifnavError, match="no such file"):  # a path outside the built-ins: an error, not some other world
+    with pytest.raises(DifnavError, match="no such file on .* a built-in or a file at the same path on every worker"):
         run_job(Job("/opt/other-install/difnav_cli/data/worlds/short.yaml", "dif", 0, PAPER))
 
 
