@@ -153,3 +153,27 @@ def test_a_study_on_a_dask_cluster_equals_the_local_one(tmp_path, dask_address):
     assert body(local / "t.yaml") == body(remote / "t.yaml")
     score = [ln for ln in (local / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
     assert score == [ln for ln in (remote / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
+
+
+def test_two_tuners_share_one_study_through_a_database(tmp_path):
+    """Optuna's distributed mode: a second machine joins with --resume; both work on one study."""
+    optuna = pytest.importorskip("optuna")
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    common = [PAPER, *ARGS, "--trials", "8", "--storage", url, "--study", "shared"]
+    tune(*common, "--trials", "1", "--out", tmp_path / "first.yaml", cwd=tmp_path)  # creates the study
+    cmd = [sys.executable, "-m", "difnav_cli", "tune", *map(str, common)]
+    procs = [subprocess.Popen(cmd + ["--resume", "--out", str(tmp_path / f"m{k}.yaml")], cwd=tmp_path, env=ENV,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err[-2000:]
+    study = optuna.load_study(study_name="shared", storage=url)
+    sampled = [t for t in study.trials if t.user_attrs.get("kind") == "sampled"]
+    # each tuner stops once the study holds 8; both may have started the 8th at once: one past, at most
+    assert 8 <= len(sampled) <= 9
+    proposals = [tuple(sorted(t.user_attrs["values"].items())) for t in sampled]
+    assert len(set(proposals)) == len(proposals)  # the two machines never proposed the same values
+    # each wrote the best of the study as it stood when it stopped: a trial's values, or the input file's
+    ran = [{"k_rho": dict(p)["controllers.point_to_point.k_rho"], "q_v": dict(p)["fusion.q_v"]} for p in proposals]
+    for k in range(2):
+        assert values(tmp_path / f"m{k}.yaml") in ran + [{"k_rho": 3.0, "q_v": 1.0}]

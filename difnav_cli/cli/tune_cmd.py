@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-import sys
+import socket
 import time
 from pathlib import Path
 from typing import List, Optional
@@ -172,7 +172,8 @@ def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jo
     state = {"best": None, "t0": time.monotonic(), "done0": 0}
     with cli_errors():
         executor = open_executor(workers, scheduler)
-    tuner = Tuner(config, study, executor)
+    shared = "://" in location  # a database: other machines may be asking for trials too
+    tuner = Tuner(config, study, executor, salt=f"{socket.gethostname()}:{os.getpid()}" if shared else "")
     starts = {p.path: p.start for p in config.params}
 
     def write_best(final_holdout: str = "") -> None:

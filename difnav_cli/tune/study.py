@@ -118,10 +118,13 @@ def trial_values(params: Sequence, suggested: dict) -> dict:
     return out
 
 
-def make_sampler(config: TuneConfig, finished: int):
-    """The sampler for the next trial, seeded from (sampler_seed, trials finished): see the module doc."""
+def make_sampler(config: TuneConfig, finished: int, salt: str = ""):
+    """The sampler for the next trial, seeded from (sampler_seed, trials finished): see the module doc.
+    ``salt`` tells apart machines sharing one study, which would otherwise propose the same values when
+    they ask at the same moment."""
     optuna = _optuna()
-    seed = int.from_bytes(hashlib.sha256(f"{config.sampler_seed}:{finished}".encode()).digest()[:4], "little")
+    key = f"{config.sampler_seed}:{finished}:{salt}"
+    seed = int.from_bytes(hashlib.sha256(key.encode()).digest()[:4], "little")
     name = config.sampler
     if name == "tpe":
         return optuna.samplers.TPESampler(seed=seed, multivariate=True)
@@ -212,6 +215,8 @@ class Tuner:
     start: dict = field(default_factory=dict)  # world path -> Figures of the input rule base
     #: Job -> RunResult; compare.run_job (a simulated episode) unless a test gives another function.
     episode: Callable | None = None
+    #: Set for a study shared by several machines (make_sampler); empty keeps a study repeatable.
+    salt: str = ""
 
     # -- what the study holds ---------------------------------------------------------------------
     def _trials(self, kinds=("sampled",)):
@@ -327,7 +332,7 @@ class Tuner:
         from difnav_cli.tune.yamledit import set_values
 
         cfg = self.config
-        self.study.sampler = make_sampler(cfg, self.finished())
+        self.study.sampler = make_sampler(cfg, self.finished(), self.salt)
         best_failures = self.best_failures() if cfg.prune != "none" and not cfg.pareto else None
         trial = self.study.ask(distributions(cfg.params))
         values = trial_values(cfg.params, trial.params)
