@@ -74,7 +74,7 @@ def test_sigterm_then_resume_ends_with_the_uninterrupted_best(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir()
     b.mkdir()
-    tune(PAPER, *ARGS, "--trials", "12", "--out", a / "t.yaml", cwd=a)
+    tune(PAPER, *ARGS, "--trials", "12", "--out", "t.yaml", cwd=a)
     cmd = [sys.executable, "-m", "difnav_cli", "tune", str(PAPER), *ARGS, "--trials", "12", "--out", "t.yaml"]
     proc = subprocess.Popen(cmd, cwd=b, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=ENV)
     seen = []
@@ -91,8 +91,11 @@ def test_sigterm_then_resume_ends_with_the_uninterrupted_best(tmp_path):
     again = tune(PAPER, *ARGS, "--trials", "12", "--out", "t.yaml", "--resume", cwd=b)
     assert "trial 12/12" in again.stderr
     assert values(b / "t.yaml") == values(a / "t.yaml")
-    score = [ln for ln in (a / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
-    assert score == [ln for ln in (b / "t.yaml").read_text().splitlines() if ln.startswith("# score:")]
+
+    def kept(p):  # the whole file but the time it was written: best trial's number, score, values
+        return [ln for ln in p.read_text().splitlines() if not ln.startswith("# written")]
+
+    assert kept(b / "t.yaml") == kept(a / "t.yaml")
 
 
 def test_holdout_figures_beside_the_input_files(tmp_path):

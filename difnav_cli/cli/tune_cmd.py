@@ -260,7 +260,7 @@ def _progress(rep, tuner, config, state) -> None:
     value = "-" if rep.value is None else f"{rep.value:.4f}"
     note = f" {rep.note}" if rep.note else ""
     left_text = "-" if left != left else (f"{left:.0f} min" if left >= 1 else f"{left * 60:.0f} s")
-    err_console.print(f"trial {done}/{config.trials} #{rep.number} {rep.state} {value}{note} | best {best_text} | "
+    err_console.print(f"trial {done}/{config.trials} {rep.state} {value}{note} | best {best_text} | "
                       f"{rate:.1f} trials/min | left ~{left_text}", markup=False)
 
 
@@ -320,6 +320,7 @@ def _summary(console, tuner, config, best, held_rows, interrupted) -> None:
 
 def _front(console, tuner, config) -> None:
     from difnav_cli.tune.objective import TABLE3_LABELS
+    from difnav_cli.tune.study import label_of
 
     front = tuner.front()
     table = Table(title=f"Pareto front: {len(front)} trials (ratios to the input file; lower is better)",
@@ -327,5 +328,5 @@ def _front(console, tuner, config) -> None:
     for col in ("trial", "failures", *TABLE3_LABELS):
         table.add_column(col, justify="right")
     for t in front:
-        table.add_row(str(t.number), f"{t.values[0]:.0f}", *(f"{v:.3f}" for v in t.values[1:]))
+        table.add_row(str(label_of(t)), f"{t.values[0]:.0f}", *(f"{v:.3f}" for v in t.values[1:]))
     console.print(table)

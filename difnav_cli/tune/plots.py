@@ -12,18 +12,20 @@ def history(study, pareto: bool) -> tuple[list, list, list]:
     (number, scalar value) each; pareto studies use their first objective's failures + the ratios' mean."""
     complete, pruned, best = [], [], []
     low = None
+    from difnav_cli.tune.study import label_of
+
     for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
         if t.user_attrs.get("kind") not in ("sampled", "start") or "invalid" in t.user_attrs:
             continue
         if t.state.name == "COMPLETE":
             v = t.value if not pareto else t.values[0] + sum(t.values[1:]) / (len(t.values) - 1)
-            complete.append((t.number, v))
+            complete.append((label_of(t) if t.user_attrs.get("kind") == "sampled" else 0, v))
             low = v if low is None else min(low, v)
-            best.append((t.number, low))
+            best.append((complete[-1][0], low))
         elif t.state.name == "PRUNED":
             iv = t.intermediate_values
             if iv:
-                pruned.append((t.number, iv[max(iv)]))
+                pruned.append((label_of(t), iv[max(iv)]))
     return complete, pruned, best
 
 

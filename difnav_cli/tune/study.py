@@ -338,6 +338,10 @@ class Tuner:
         values = trial_values(cfg.params, trial.params)
         trial.set_user_attr("kind", "sampled")
         trial.set_user_attr("values", values)
+        # The number shown: the trial's place among the sampled ones (Optuna's own number also counts
+        # the input file's trial and any a signal cut short, so a resumed study would show others).
+        label = trial.number if self.salt else self.finished() + 1
+        trial.set_user_attr("label", label)
         n_eps = len(cfg.worlds) * len(cfg.seeds)
         try:
             text = set_values(cfg.rules_text, values, cfg.rules_path)
@@ -352,7 +356,7 @@ class Tuner:
                 trial.set_user_attr("failures", n_eps + 1)
                 bad = [float(n_eps + 1)] * (6 if cfg.pareto else 1)
                 self.study.tell(trial, bad if cfg.pareto else bad[0])
-                return TrialReport(trial.number, "invalid", values, float(n_eps + 1), {}, 0, note)
+                return TrialReport(label, "invalid", values, float(n_eps + 1), {}, 0, note)
             pruned = {"at": None, "reported": None}
             failed = {"n": 0}
             done: list = []
@@ -385,15 +389,15 @@ class Tuner:
             if not cfg.pareto and pruned["reported"] != pruned["at"]:
                 trial.report(v, pruned["at"])
             self.study.tell(trial, state=optuna.trial.TrialState.PRUNED)
-            return TrialReport(trial.number, "pruned", values, v, figs, len(results),
+            return TrialReport(label, "pruned", values, v, figs, len(results),
                                f"after {pruned['at']} of {n_eps} episodes")
         if cfg.pareto:
             vals = obj.pareto_values(figs, self.start)
             self.study.tell(trial, vals)
-            return TrialReport(trial.number, "complete", values, obj.value(figs, self.start), figs, len(results))
+            return TrialReport(label, "complete", values, obj.value(figs, self.start), figs, len(results))
         v = obj.value(figs, self.start)
         self.study.tell(trial, v)
-        return TrialReport(trial.number, "complete", values, v, figs, len(results))
+        return TrialReport(label, "complete", values, v, figs, len(results))
 
     # -- results ---------------------------------------------------------------------------------
     def best(self) -> "Best | None":
@@ -405,13 +409,13 @@ class Tuner:
                    dict(self.start))
         cands = [t for t in self._trials(("sampled",))
                  if t.state.name == "COMPLETE" and "invalid" not in t.user_attrs]
-        scored = [(self._scalar(t), t.number, t) for t in cands]
+        scored = [(self._scalar(t), t.number, t) for t in cands]  # ties: the earlier trial
         if not scored:
             return own
         v, _, t = min(scored, key=lambda x: (x[0], x[1]))
         if v >= own.value:
             return own
-        return Best(t.number, dict(t.user_attrs["values"]), v, self.figures_of(t))
+        return Best(label_of(t), dict(t.user_attrs["values"]), v, self.figures_of(t))
 
     def _scalar(self, t) -> float:
         if not self.config.pareto:
@@ -428,6 +432,11 @@ class Tuner:
         if figs is None:
             return dict(self.start)
         return {w: obj.Figures.from_dict(f) for w, f in figs.items()}
+
+
+def label_of(t) -> int:
+    """The number a trial is shown with (Tuner.one_trial): its place among the sampled trials."""
+    return int(t.user_attrs.get("label", t.number))
 
 
 @dataclass(frozen=True)
