@@ -103,13 +103,7 @@ def load_rulebase(path: str | os.PathLike, warnings: list | None = None) -> Rule
 
     ``warnings``, when given, receives the warnings (W1xx Diagnostics) of a valid file, so a command
     that runs it can show them (they are otherwise only seen by ``rules check``)."""
-    reader = Reader.from_file(path)
-    rb = parse_rulebase(reader)
-    reader.raise_if_errors()
-    assert rb is not None
-    if warnings is not None:
-        warnings.extend(d for d in reader.sorted_diagnostics() if d.severity != "error")
-    return rb
+    return _validated(Reader.from_file(path), warnings)
 
 
 def load_rulebase_text(text: str, path: str = "<string>", warnings: list | None = None) -> RuleBase:
@@ -117,7 +111,10 @@ def load_rulebase_text(text: str, path: str = "<string>", warnings: list | None 
     the input file with some values changed, and reaches a worker process or cluster node as text)."""
     from difnav_cli.config.yamlnodes import load_yaml_text
 
-    reader = Reader(load_yaml_text(text, path))
+    return _validated(Reader(load_yaml_text(text, path)), warnings)
+
+
+def _validated(reader: Reader, warnings: list | None) -> RuleBase:
     rb = parse_rulebase(reader)
     reader.raise_if_errors()
     assert rb is not None
