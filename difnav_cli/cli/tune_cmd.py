@@ -328,5 +328,7 @@ def _front(console, tuner, config) -> None:
     for col in ("trial", "failures", *TABLE3_LABELS):
         table.add_column(col, justify="right")
     for t in front:
-        table.add_row(str(label_of(t)), f"{t.values[0]:.0f}", *(f"{v:.3f}" for v in t.values[1:]))
+        name = "input" if t.user_attrs.get("kind") == "start" else str(label_of(t))
+        # four decimals: two front members 0.0004 apart on one ratio looked equal, one seemingly dominated
+        table.add_row(name, f"{t.values[0]:.0f}", *(f"{v:.4f}" for v in t.values[1:]))
     console.print(table)
