@@ -212,6 +212,9 @@ def _run(config, study, name, location, out, rules_path, held, holdout_seeds, jo
             tuner.run(on_trial)
     except KeyboardInterrupt:
         interrupted = True
+    except typer.Exit:  # an error line was printed: let go of the workers (or the cluster) before leaving
+        executor.close(True)
+        raise
     finally:
         stop.finishing()
     with cli_errors():

@@ -197,11 +197,8 @@ class TrialReport:
     """What the CLI shows of a finished trial."""
 
     number: int
-    state: str  # complete | pruned | invalid | interrupted
-    values: dict
+    state: str  # complete | pruned | invalid
     value: float | None
-    figures: dict  # world -> obj.Figures
-    episodes: int
     note: str = ""
 
 
@@ -231,9 +228,9 @@ class Tuner:
 
     def best_failures(self) -> int | None:
         """The least failures of a complete trial or of the input file itself (the exact pruning bound)."""
-        done = [t.user_attrs.get("failures") for t in self._trials(("sampled", "start"))
+        done = [t.user_attrs.get("failures") for t in self._trials()
                 if t.state.name == "COMPLETE" and t.user_attrs.get("failures") is not None]
-        if self.start:
+        if self.start:  # the input file's own trial, when it is one, has these failures too
             done.append(obj.failures(self.start))
         return min(done) if done else None
 
@@ -332,7 +329,8 @@ class Tuner:
         from difnav_cli.tune.yamledit import set_values
 
         cfg = self.config
-        self.study.sampler = make_sampler(cfg, self.finished(), self.salt)
+        finished = self.finished()
+        self.study.sampler = make_sampler(cfg, finished, self.salt)
         best_failures = self.best_failures() if cfg.prune != "none" and not cfg.pareto else None
         trial = self.study.ask(distributions(cfg.params))
         values = trial_values(cfg.params, trial.params)
@@ -340,7 +338,7 @@ class Tuner:
         trial.set_user_attr("values", values)
         # The number shown: the trial's place among the sampled ones (Optuna's own number also counts
         # the input file's trial and any a signal cut short, so a resumed study would show others).
-        label = trial.number if self.salt else self.finished() + 1
+        label = trial.number if self.salt else finished + 1
         trial.set_user_attr("label", label)
         n_eps = len(cfg.worlds) * len(cfg.seeds)
         try:
@@ -354,9 +352,9 @@ class Tuner:
                 note = f"{first.code} {first.message}"
                 trial.set_user_attr("invalid", note)
                 trial.set_user_attr("failures", n_eps + 1)
-                bad = [float(n_eps + 1)] * (6 if cfg.pareto else 1)
-                self.study.tell(trial, bad if cfg.pareto else bad[0])
-                return TrialReport(label, "invalid", values, float(n_eps + 1), {}, 0, note)
+                worst = float(n_eps + 1)
+                self.study.tell(trial, [worst] * 6 if cfg.pareto else worst)
+                return TrialReport(label, "invalid", worst, note)
             pruned = {"at": None, "reported": None}
             failed = {"n": 0}
             done: list = []
@@ -384,20 +382,14 @@ class Tuner:
         figs = obj.figures_by_world(results)
         trial.set_user_attr("failures", obj.failures(figs))
         trial.set_user_attr("figures", {w: f.as_dict() for w, f in figs.items()})
+        v = obj.value(figs, self.start)
         if pruned["at"] is not None:
-            v = obj.value(figs, self.start)
             if not cfg.pareto and pruned["reported"] != pruned["at"]:
                 trial.report(v, pruned["at"])
             self.study.tell(trial, state=optuna.trial.TrialState.PRUNED)
-            return TrialReport(label, "pruned", values, v, figs, len(results),
-                               f"after {pruned['at']} of {n_eps} episodes")
-        if cfg.pareto:
-            vals = obj.pareto_values(figs, self.start)
-            self.study.tell(trial, vals)
-            return TrialReport(label, "complete", values, obj.value(figs, self.start), figs, len(results))
-        v = obj.value(figs, self.start)
-        self.study.tell(trial, v)
-        return TrialReport(label, "complete", values, v, figs, len(results))
+            return TrialReport(label, "pruned", v, f"after {pruned['at']} of {n_eps} episodes")
+        self.study.tell(trial, obj.pareto_values(figs, self.start) if cfg.pareto else v)
+        return TrialReport(label, "complete", v)
 
     # -- results ---------------------------------------------------------------------------------
     def best(self) -> "Best | None":
